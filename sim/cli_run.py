@@ -10,14 +10,12 @@ import math
 import time
 from pathlib import Path
 
-from planner.registry import PLANNERS
 from robots.robot import load_robot
 from sim import provenance
-from sim.episode_metrics import episode_metrics
+from sim.episode_job import check_episode_args, run_pick
 from sim.errors import InputError
-from sim.hold_episode import check_start, run_hold
+from sim.hold_episode import run_hold
 from sim.outputs import staged_outputs, write_json
-from sim.pick_episode import PickEpisode
 from sim.recording import DEFAULT_RATE_HZ, EpisodeRecorder
 from sim.scene_source import DEFAULT_SCENE, DEFAULT_SEED, resolve_scene
 from sim.summary import print_summary
@@ -55,29 +53,13 @@ def _check_common(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    t0 = time.perf_counter()
     _check_common(args)
-    if args.fruits is not None and args.fruits < 1:
-        raise InputError(f"--fruits must be >= 1, got {args.fruits}")
-    if args.planner not in PLANNERS:
-        raise InputError(f"unknown planner {args.planner!r} (known: {', '.join(PLANNERS)})")
-    if not (math.isfinite(args.sway) and 0.0 <= args.sway <= 0.2):
-        raise InputError(f"--sway must be in [0, 0.2] m, got {args.sway}")
+    check_episode_args(args.planner, args.fruits, args.sway)
     scene = resolve_scene(args.scene, args.seed)
-    world = build_world(scene, load_robot())
-    check_start(world, world.new_data())
     with staged_outputs(args.out) as stage:
-        recorder = None
-        if not args.no_record:
-            recorder = EpisodeRecorder(world, stage / "episode.rrd", rate_hz=args.log_rate)
-        episode = PickEpisode(world, args.planner, args.seed, recorder, args.fruits, args.sway)
-        try:
-            episode.run()
-        finally:
-            if recorder is not None:
-                recorder.close()
-        metrics = episode_metrics(
-            episode, float(episode.data.time), time.perf_counter() - t0, episode.exec.tcp_path_m
+        rrd = None if args.no_record else stage / "episode.rrd"
+        metrics = run_pick(
+            scene, args.seed, args.planner, args.fruits, args.sway, rrd, args.log_rate
         )
         write_json(stage / "metrics.json", metrics)
     print_summary(metrics, args.out)

@@ -1,0 +1,137 @@
+"""One picking episode as a pure job: `run_episode(spec) -> result`.
+
+`picksim run` and `picksim eval` (every backend) go through `run_pick`, so an episode gives the
+same metrics whether it runs alone, in a process pool or as a Ray task. Randomness comes only
+from the spec's seed. The robot model is loaded once per process and reused (it is read-only).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import traceback
+from dataclasses import asdict, dataclass
+from functools import cache
+from pathlib import Path
+
+from planner.registry import PLANNERS
+from robots.robot import Robot, load_robot
+from scenes.model import Scene
+from sim.episode_metrics import episode_metrics
+from sim.errors import InputError
+from sim.hold_episode import check_start
+from sim.pick_episode import PickEpisode
+from sim.recording import DEFAULT_RATE_HZ, EpisodeRecorder
+from sim.scene_source import resolve_scene
+from sim.world import build_world
+
+RECORD_MODES = ("none", "failures", "all")
+
+
+MAX_SWAY_M = 0.2
+
+
+def check_episode_args(planner: str, fruits: int | None, sway_m: float) -> None:
+    """Raise InputError (one line) for an unknown planner, a fruit cap < 1 or a bad sway."""
+    if fruits is not None and fruits < 1:
+        raise InputError(f"--fruits must be >= 1, got {fruits}")
+    if planner not in PLANNERS:
+        raise InputError(f"unknown planner {planner!r} (known: {', '.join(PLANNERS)})")
+    if not (math.isfinite(sway_m) and 0.0 <= sway_m <= MAX_SWAY_M):
+        raise InputError(f"--sway must be in [0, {MAX_SWAY_M}] m, got {sway_m}")
+
+
+@cache
+def _robot() -> Robot:
+    return load_robot()
+
+
+def run_pick(
+    scene_arg: str | Scene,
+    seed: int,
+    planner: str,
+    fruits: int | None = None,
+    sway_m: float = 0.0,
+    rrd_path: Path | None = None,
+    log_rate_hz: float = DEFAULT_RATE_HZ,
+) -> dict:
+    """Run one episode (recorded to `rrd_path` if given) and return its metrics.json dict.
+
+    Raises InputError / SceneError for bad input (unknown scene, start pose in collision)."""
+    t0 = time.perf_counter()
+    scene = scene_arg if isinstance(scene_arg, Scene) else resolve_scene(scene_arg, seed)
+    world = build_world(scene, _robot())
+    check_start(world, world.new_data())
+    recorder = None
+    if rrd_path is not None:
+        recorder = EpisodeRecorder(world, Path(rrd_path), rate_hz=log_rate_hz)
+    episode = PickEpisode(world, planner, seed, recorder, fruits, sway_m)
+    try:
+        episode.run()
+    finally:
+        if recorder is not None:
+            recorder.close()
+    return episode_metrics(
+        episode, float(episode.data.time), time.perf_counter() - t0, episode.exec.tcp_path_m
+    )
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """What one evaluation episode is: scene (generator name or scene file), seed, planner,
+    fruit cap, sway amplitude; and where/whether to keep its recording."""
+
+    scene: str
+    seed: int
+    planner: str
+    fruits: int | None = None
+    sway: float = 0.0
+    record: str = "none"
+    recordings_dir: str | None = None
+    log_rate_hz: float = DEFAULT_RATE_HZ
+
+    @property
+    def key(self) -> str:
+        """Unique, file-name-safe id of the episode within an evaluation."""
+        scene = Path(self.scene).stem if self.scene.endswith(".json") else self.scene
+        return f"{scene}__seed{self.seed}__{self.planner}__sway{self.sway:g}"
+
+
+def failed(metrics: dict) -> bool:
+    """An episode counts as a failure when a reachable fruit was not picked or the robot
+    touched an obstacle (what `--record failures` keeps)."""
+    reach, picked = metrics["fruits_reachable"], metrics["fruits_picked"]
+    return picked < reach or metrics["robot_obstacle_contacts"] > 0
+
+
+def run_episode(spec: EpisodeSpec) -> dict:
+    """Run the episode of `spec`; return {"spec": ..., "status": "ok"|"error", "metrics"|"error"}.
+
+    Never raises for a failing episode: an exception becomes status "error" with its one-line
+    message, so one bad episode does not end an evaluation. With record "failures" the
+    recording is written and deleted again when the episode did not fail."""
+    rrd = None
+    if spec.record != "none" and spec.recordings_dir is not None:
+        rrd = Path(spec.recordings_dir) / f"{spec.key}.rrd"
+        rrd.parent.mkdir(parents=True, exist_ok=True)
+    tmp = rrd.with_name(f".{rrd.name}.{os.getpid()}.part") if rrd is not None else None
+    base = {"spec": asdict(spec), "key": spec.key}
+    try:
+        metrics = run_pick(
+            spec.scene, spec.seed, spec.planner, spec.fruits, spec.sway, tmp, spec.log_rate_hz
+        )
+    except Exception as exc:  # reported per episode: the evaluation goes on
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        where = f" ({Path(last.filename).name}:{last.lineno})" if last else ""
+        return {**base, "status": "error", "error": f"{type(exc).__name__}: {exc}{where}"}
+    recording = None
+    if tmp is not None:
+        if spec.record == "all" or failed(metrics):
+            os.replace(tmp, rrd)
+            recording = str(rrd)
+        else:
+            tmp.unlink(missing_ok=True)
+    return {**base, "status": "ok", "metrics": metrics, "recording": recording}
