@@ -7,6 +7,7 @@ turn the current TCP target into joint targets, commanded with their finite-diff
   zero), so a swaying fruit is followed. Whenever the fruit drifts more than TRACK_TOLERANCE_M
   from where the approach was last aimed, the aim is updated and counted as a replan.
 - `pull`: with the fruit held, the TCP backs away along the axis until the stem gives way.
+- `retreat`: the same backing away, over a set distance, with the fruit free of its stem.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ TRACK_TOLERANCE_M = 0.01
 CONTROL_PERIOD_S = 0.01
 APPROACH_SPEED_MPS = 0.08
 PULL_SPEED_MPS = 0.05
+RETREAT_SPEED_MPS = 0.1
 SETTLE_S = 0.2
 CONTACT_TOLERANCE_M = 0.012
 """The cup may seal when the TCP is this close to the contact point."""
@@ -118,3 +120,13 @@ def pull(
     )
     moved = float(np.linalg.norm(ex.data.site_xpos[ex.world.tcp_site] - start))
     return TrackResult(bool(why), 0, moved, duration, why)
+
+
+def retreat(ex: Executor, ik: IKSolver, axis: np.ndarray, distance_m: float) -> TrackResult:
+    """Back the TCP away along -axis by distance_m (the fruit has come off its stem)."""
+    start = ex.data.site_xpos[ex.world.tcp_site].copy()
+    duration, _ = _track(
+        ex, ik, lambda s: start - axis * (distance_m * s), axis, distance_m / RETREAT_SPEED_MPS
+    )
+    moved = float(np.linalg.norm(ex.data.site_xpos[ex.world.tcp_site] - start))
+    return TrackResult(True, 0, moved, duration)

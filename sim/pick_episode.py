@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.path import path_length
-from planner.pick.pick_planner import PickPlanner
+from planner.pick.pick_planner import Payload, PickPlanner
 from planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
 from planner.timing import Trajectory, time_parametrize
 from robots import parts
 from scenes.model import Fruit
 from sim.approach import approach as track_approach
 from sim.approach import pull as track_pull
+from sim.approach import retreat as track_retreat
 from sim.contact_monitor import ContactMonitor
 from sim.equality import activate_weld_here
 from sim.executor import Executor
@@ -119,9 +120,22 @@ class PickEpisode:
             path, lim.velocity[arm] * scale, lim.acceleration[arm] * scale, checker=checker
         )
 
-    def _move_arm(self, goal: np.ndarray, outcome: FruitOutcome, target: Fruit | None, stage):
+    def _payload(self, fruit: Fruit) -> Payload:
+        """The fruit in the cup as the suction weld holds it (centre in the tool frame)."""
+        eq = self.world.model.equality(f"suction/{fruit.name}").id
+        center = self.world.model.eq_data[eq, 3:6]
+        return Payload(tuple(float(x) for x in center), fruit.radius)
+
+    def _move_arm(
+        self,
+        goal: np.ndarray,
+        outcome: FruitOutcome,
+        target: Fruit | None,
+        stage: str,
+        payload: Payload | None = None,
+    ) -> str:
         q = self.exec.q()
-        plan = self.planner.arm_path(q, goal, self.others(), target)
+        plan = self.planner.arm_path(q, goal, self.others(), target, payload)
         t = float(self.data.time)
         if self.recorder is not None:
             self.recorder.scalar(t, f"plots/planning_s/{stage}", plan.stats.total_seconds)
@@ -137,7 +151,7 @@ class PickEpisode:
             f"{path_length(plan.waypoints):.2f} rad, planned in "
             f"{plan.stats.total_seconds * 1e3:.0f} ms"
         )
-        checker = self.planner.arm_checker(q, self.others(), target)
+        checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
         traj = self._arm_traj(plan.waypoints, FREE_SPEED_SCALE, checker)
         arm = np.arange(self.robot.nq)[self.robot.arm_slice]
         res = self._run(traj, arm)
@@ -250,12 +264,17 @@ class PickEpisode:
             )
         self._event(f"{fruit.name}: stem gave way at {self.stems.peak_force_n:.1f} N")
         self.held = fruit.name
+        payload = self._payload(fruit)
+        out.stage = "retreat"
+        out.arm_time_s += self._retreat(fruit, stance, pulled.miss_m, payload)
         out.stage = "drop"
-        drop = self.planner.drop_configuration(self.exec.q(), self.others(), fruit, self.rng)
+        drop = self.planner.drop_configuration(
+            self.exec.q(), self.others(), fruit, self.rng, payload
+        )
         if drop is None:  # recover() lets go of the fruit and waits for it to fall
             self.ik_failures += 1
             return self._fail(out, "no collision-free IK solution over the bin")
-        reason = self._move_arm(drop, out, None, "drop")
+        reason = self._move_arm(drop, out, None, "drop", payload)
         if reason:
             return self._fail(out, reason)
         self._release(fruit)
@@ -303,6 +322,19 @@ class PickEpisode:
             self._event(f"cannot bring the arm home: {reason}", "ERROR")
             return False
         return True
+
+    def _retreat(self, fruit: Fruit, stance: Stance, pulled_m: float, payload: Payload) -> float:
+        """When the fruit in the cup is too close to the tree for the drop motion to start
+        (it came off its stem next to branches and leaves), back out along the approach line,
+        which was checked free, to the pre-grasp distance. Returns the time it took."""
+        q = self.exec.q()
+        arm = q[self.robot.arm_slice]
+        checker = self.planner.arm_checker(q, self.others(), None, payload=payload)
+        back = STANDOFF_M + CONTACT_DEPTH_M - pulled_m
+        if back <= 0 or checker.valid(arm[None])[0]:
+            return 0.0
+        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the approach line")
+        return track_retreat(self.exec, self.planner.ik, stance.axis, back).duration_s
 
     def _release(self, fruit: Fruit) -> None:
         self.held = None

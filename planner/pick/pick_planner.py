@@ -34,6 +34,22 @@ timed trajectory also deviates from the checked path by a few millimetres. (The 
 margin would also apply to self pairs, where conservative spheres already overlap.)"""
 
 
+PAYLOAD_MARGIN_M = 0.01
+"""Clearance kept around a held fruit. MuJoCo collides the fruit as the exact sphere it is (no
+convex-hull bulge to cover), so only the tracking error counts, amplified by the fruit's lever
+arm at the end of the chain."""
+PAYLOAD_LINK = "tool"
+
+
+@dataclass(frozen=True)
+class Payload:
+    """What the cup holds, as one sphere fixed to the tool: its centre in the `tool` frame and
+    its radius (the fruit as MuJoCo holds it, read from the suction weld)."""
+
+    center: tuple[float, float, float]
+    radius: float
+
+
 def inflated(p: Primitive, margin: float) -> Primitive:
     """The primitive grown by `margin` on every side (box corners: slightly more)."""
     if p.shape == "box":
@@ -125,14 +141,33 @@ class PickPlanner:
         hanging: list[Fruit],
         target: Fruit | None,
         extra: tuple[Primitive, ...] = (),
+        payload: Payload | None = None,
     ) -> SphereChecker:
         """The six arm joints with the base held at q's: arm spheres against the world and
-        against the chassis and bin as the exact boxes they are, placed at the base pose."""
+        against the chassis and bin as the exact boxes they are, placed at the base pose.
+        A `payload` (the fruit in the cup) moves with the tool and must stay clear too: the
+        fruit drags the wrist along if it catches a branch."""
         arm = np.arange(self.robot.nq)[self.robot.arm_slice]
         world = [*self._obstacles(hanging, target), *chassis_primitives(q), *extra]
         return SphereChecker.from_robot(
-            self.robot, self._arm_spheres, world, active_joints=arm, base_q=q
+            self.robot, self._spheres_with(payload), world, active_joints=arm, base_q=q
         )
+
+    def _spheres_with(self, payload: Payload | None) -> dict:
+        """The arm's spheres, plus the payload on the tool. The obstacles are inflated by
+        OBSTACLE_MARGIN_M; the payload sphere is sized so that its clearance from them is
+        PAYLOAD_MARGIN_M instead (from the chassis and bin, grown by CHASSIS_MARGIN_M, it is
+        PAYLOAD_MARGIN_M - OBSTACLE_MARGIN_M + CHASSIS_MARGIN_M)."""
+        if payload is None:
+            return self._arm_spheres
+        centers, radii = self._arm_spheres[PAYLOAD_LINK]
+        r = payload.radius + PAYLOAD_MARGIN_M - OBSTACLE_MARGIN_M
+        out = dict(self._arm_spheres)
+        out[PAYLOAD_LINK] = (
+            np.vstack([centers, np.asarray(payload.center, dtype=float)[None]]),
+            np.append(radii, max(r, 1e-3)),
+        )
+        return out
 
     def stance(
         self, fruit: Fruit, q: np.ndarray, hanging: list[Fruit], rng: np.random.Generator
@@ -184,12 +219,18 @@ class PickPlanner:
         return out
 
     def arm_path(
-        self, q: np.ndarray, arm_goal: np.ndarray, hanging: list[Fruit], target: Fruit | None
+        self,
+        q: np.ndarray,
+        arm_goal: np.ndarray,
+        hanging: list[Fruit],
+        target: Fruit | None,
+        payload: Payload | None = None,
     ) -> PlanResult:
-        """A collision-free arm path (K, 6) from q's arm to `arm_goal`, base held at q's base."""
+        """A collision-free arm path (K, 6) from q's arm to `arm_goal`, base held at q's base
+        (carrying `payload`, if given)."""
         t0 = time.perf_counter()
         self._queries += 1
-        checker = self.arm_checker(q, hanging, target)
+        checker = self.arm_checker(q, hanging, target, payload=payload)
         problem = PlanProblem(
             checker=checker,
             start=q[self.robot.arm_slice],
@@ -202,12 +243,18 @@ class PickPlanner:
         return out
 
     def drop_configuration(
-        self, q: np.ndarray, hanging: list[Fruit], fruit: Fruit, rng: np.random.Generator
+        self,
+        q: np.ndarray,
+        hanging: list[Fruit],
+        fruit: Fruit,
+        rng: np.random.Generator,
+        payload: Payload | None = None,
     ) -> np.ndarray | None:
         """Arm joints holding the fruit over the base's bin, cup pointing down, such that the
         arm is collision-free AND clear of the fruit's fall: a vertical column from under the
         fruit down to the bin's rim is an obstacle too (an arm folded under the drop point would
-        catch the fruit). The lowest of DROP_HEIGHTS_M (above the rim) that works is taken."""
+        catch the fruit); so is the `payload`, the fruit in the cup. The lowest of DROP_HEIGHTS_M
+        (above the rim) that works is taken."""
         center, half = parts.bin_inner_box()
         c, s = np.cos(q[2]), np.sin(q[2])
         xy = q[:2] + np.array([c * center[0] - s * center[1], s * center[0] + c * center[1]])
@@ -231,7 +278,7 @@ class PickPlanner:
                 (xy[0], xy[1], (top + floor_z) / 2),
                 kind="fruit",
             )
-            checker = self.arm_checker(q, hanging, None, (column,))
+            checker = self.arm_checker(q, hanging, None, (column,), payload)
             for seed in seeds:
                 res = self.ik.solve(
                     IKTarget(tcp, axis=np.array([0.0, 0.0, -1.0])), seed, rng=rng, n_seeds=4
