@@ -1,0 +1,90 @@
+"""Benchmark of `picksim eval`'s backends (issue targets: 2 workers >= 1.8x one worker on the
+same 20 episodes; Ray overhead <= 10% over 40 episodes on this machine).
+
+Runs the same episodes (orchard, `--fruits K`, seeds from 0) through `run_specs`:
+1. local pool, 1 worker vs 2 workers (speed-up = wall_1 / wall_2);
+2. local pool vs Ray, both with 2 workers (overhead = wall_ray / wall_local - 1, Ray's start-up
+   included, as a user pays it; also shown without it).
+Prints the absolute walls, the sum of per-episode walls (the work), and the machine. Every run
+must give the same episode metrics (checked; timings excluded).
+
+    .venv/bin/python scripts/bench_eval.py --episodes 20 --ray-episodes 40 --fruits 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from sim import provenance
+from sim.episode_job import EpisodeSpec
+from sim.episode_metrics import TIMING_KEYS
+from sim.eval_backends import run_specs
+
+
+def timed(specs: list[EpisodeSpec], backend: str, workers: int) -> tuple[float, float, dict, float]:
+    """Wall seconds, summed episode seconds, stable metrics by key, Ray start-up seconds."""
+    results: dict[str, dict] = {}
+    startup = 0.0
+    t0 = time.perf_counter()
+    if backend == "ray":
+        import ray
+
+        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        startup = time.perf_counter() - t0
+    try:
+        run_specs(specs, backend, workers, lambda r: results.__setitem__(r["key"], r))
+    finally:
+        if backend == "ray":
+            import ray
+
+            ray.shutdown()
+    wall = time.perf_counter() - t0
+    bad = [k for k, r in results.items() if r["status"] != "ok"]
+    if bad or len(results) != len(specs):
+        raise SystemExit(f"episodes failed or missing: {bad}")
+    work = sum(r["metrics"]["wall_time_s"] for r in results.values())
+    stable = {
+        k: {m: v for m, v in r["metrics"].items() if m not in TIMING_KEYS}
+        for k, r in results.items()
+    }
+    return wall, work, stable, startup
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=20, help="episodes of the 1-vs-2 comparison")
+    ap.add_argument("--ray-episodes", type=int, default=40, help="episodes of local vs Ray")
+    ap.add_argument("--fruits", type=int, default=2, help="fruit per episode")
+    ap.add_argument("--planner", default="de-astar")
+    args = ap.parse_args()
+    host = provenance.host()
+    print(f"machine: {host['cpu']}, {host['cores']} cores, {host['platform']}")
+
+    def specs(n: int) -> list[EpisodeSpec]:
+        return [EpisodeSpec("orchard", s, args.planner, args.fruits) for s in range(n)]
+
+    w1, work1, m1, _ = timed(specs(args.episodes), "local", 1)
+    w2, work2, m2, _ = timed(specs(args.episodes), "local", 2)
+    assert m1 == m2, "1 and 2 workers gave different metrics"
+    print(f"\n{args.episodes} episodes (orchard, {args.fruits} fruit, {args.planner}), local pool")
+    print("workers   wall s   sum of episode walls s")
+    print(f"      1 {w1:8.1f} {work1:10.1f}")
+    print(f"      2 {w2:8.1f} {work2:10.1f}")
+    print(f"speed-up 2 vs 1 workers: {w1 / w2:.2f}x (target >= 1.8x)")
+
+    wl, workl, ml, _ = timed(specs(args.ray_episodes), "local", 2)
+    wr, workr, mr, start = timed(specs(args.ray_episodes), "ray", 2)
+    assert ml == mr, "Ray and the local pool gave different metrics"
+    print(f"\n{args.ray_episodes} episodes, 2 workers")
+    print("backend   wall s   sum of episode walls s")
+    print(f"local   {wl:8.1f} {workl:10.1f}")
+    print(f"ray     {wr:8.1f} {workr:10.1f}   (ray.init {start:.1f} s)")
+    print(
+        f"Ray overhead: {100 * (wr / wl - 1):+.1f}% with start-up, "
+        f"{100 * ((wr - start) / wl - 1):+.1f}% without (target <= 10%)"
+    )
+
+
+if __name__ == "__main__":
+    main()
