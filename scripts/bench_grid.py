@@ -5,8 +5,11 @@
 Maps: seeded random 2D grids (64^2, 256^2, 1024^2; obstacle density 10-35%), queries between
 random cells of the largest connected component, plus the Moving AI arena map with its 160
 queries (read from ../shared/benchmarks/movingai). Times are process CPU seconds, best of
-`--repeats`, baseline and ours interleaved query by query: on a shared machine wall time mostly
-measures the neighbours. Ratios > 1 mean ours is faster (throughput ratio on the same queries).
+`--repeats` per query, baseline and ours interleaved query by query (on a shared machine wall
+time mostly measures the neighbours), the first query of each map run once untimed first.
+Ratios > 1 mean ours is faster: against pyastar2d, the median over the queries of the per-query
+time ratio, and the ratio of the total times (throughput on the query mix). The first line names
+the machine and the versions.
 """
 
 from __future__ import annotations
@@ -133,13 +136,25 @@ def variant_rows(sets, repeats: int) -> list[list[str]]:
     return rows
 
 
-def speed_rows(sets, repeats: int) -> list[list[str]]:
-    """Per random-map size and connectivity: ms/query of pyastar2d, ours and scipy Dijkstra.
+GRAPHS = {
+    4: "4-conn (the same graph)",
+    "unit": "8-conn pyastar2d's graph",
+    "movingai": "8-conn Moving AI graph",
+}
 
-    "same graph" is ours on pyastar2d's graph (4-connected: the same; 8-connected: the
-    `unit_diagonals` grid); "Moving AI" columns are ours on the product's 8-connected grid.
+
+def speed_rows(sets, repeats: int) -> tuple[list[list[str]], list[list[str]]]:
+    """Per random-map size and connectivity, on the same queries: median ms/query and median
+    expansions of pyastar2d and ours, and x = pyastar2d time / ours (median of the per-query
+    ratios, and of the total times). Plus scipy's Dijkstra against our fastest optimal variant.
+
+    pyastar2d's 8-connected graph is not the product's: its diagonals cost 1 and may cut corners
+    (Chebyshev h). Ours runs on that graph (`unit_diagonals`) and on the Moving AI graph (sqrt(2)
+    diagonals, no corner cutting: a different, harder problem on the same queries), where x still
+    compares with pyastar2d on its own graph. Every query's cost on the shared graph is checked
+    equal to pyastar2d's path length. The first query of each map runs once untimed (warm-up).
     """
-    rows = []
+    rows, dij_rows = [], []
     for label, items in sets:
         if not label.startswith("random"):
             continue
@@ -147,35 +162,49 @@ def speed_rows(sets, repeats: int) -> list[list[str]]:
             runs = {"same": (conn == 8, "octile")}
             if conn == 8:
                 runs |= {"octile": (False, "octile"), "pruned": (False, "pruned")}
-            total = dict.fromkeys(["pyastar2d", *runs], 0.0)
+            times: dict[str, list[float]] = {k: [] for k in ["pyastar2d", *runs]}
+            expanded: dict[str, list[int]] = {k: [] for k in runs}
             dij = dij_ours = 0.0
-            count = 0
             for blocked, queries in items:
                 weights = np.where(blocked, np.inf, 1.0).astype(np.float32)
                 searchers = {k: GridSearcher(blocked, conn, unit) for k, (unit, _) in runs.items()}
+                pyastar2d.astar_path(weights, *queries[0], conn == 8)  # warm-up, untimed
+                for k, (_, name) in runs.items():
+                    searchers[k].search(*queries[0], name)
                 for start, goal in queries:
                     pya = partial(pyastar2d.astar_path, weights, start, goal, conn == 8)
-                    total["pyastar2d"] += best(pya, repeats)[0]
+                    t, path = best(pya, repeats)
+                    times["pyastar2d"].append(t)
                     for k, (_, name) in runs.items():
-                        total[k] += best(partial(searchers[k].search, start, goal, name), repeats)[
-                            0
-                        ]
-                    count += 1
-                fastest = searchers["pruned" if conn == 8 else "same"]
+                        t, r = best(partial(searchers[k].search, start, goal, name), repeats)
+                        times[k].append(t)
+                        expanded[k].append(r.expanded)
+                        if k == "same" and r.cost != len(path) - 1:
+                            raise AssertionError(f"not the same graph: {r.cost} vs {len(path) - 1}")
+                fast, fast_name = ("pruned", "pruned") if conn == 8 else ("same", "octile")
                 start, goal = queries[0]
                 graph = grid_graph(blocked, conn)
                 src = int(np.ravel_multi_index(start, blocked.shape))
                 dij += best(partial(dijkstra, graph, indices=src), 1)[0]
-                fast_name = "pruned" if conn == 8 else "octile"
-                dij_ours += best(partial(fastest.search, start, goal, fast_name), repeats)[0]
-            py = total["pyastar2d"]
-            cells = [f"{label} {conn}-conn", str(count), f"{1e3 * py / count:.2f}"]
-            for k in ("same", "octile", "pruned"):
-                t = total.get(k)
-                cells += [f"{1e3 * t / count:.2f}", f"{py / t:.2f}x"] if t else ["-", "-"]
-            cells += [f"{1e3 * dij / len(items):.1f}", f"{dij / dij_ours:.0f}x"]
-            rows.append(cells)
-    return rows
+                dij_ours += best(partial(searchers[fast].search, start, goal, fast_name), repeats)[
+                    0
+                ]
+            py = np.array(times["pyastar2d"])
+            n = len(py)
+            rows.append([label, GRAPHS[conn if conn == 4 else "unit"], "pyastar2d", str(n),
+                         f"{1e3 * np.median(py):.3f}", "-", "1.00x", "1.00x"])  # fmt: skip
+            for k, (unit, name) in runs.items():
+                ours = np.array(times[k])
+                graph_name = GRAPHS[4 if conn == 4 else ("unit" if unit else "movingai")]
+                engine = f"ours {name}" + (" (JPS)" if name == "pruned" else "")
+                rows.append([label, graph_name, engine, str(n), f"{1e3 * np.median(ours):.3f}",
+                             f"{np.median(expanded[k]):.0f}", f"{np.median(py / ours):.2f}x",
+                             f"{py.sum() / ours.sum():.2f}x"])  # fmt: skip
+            m = len(items)
+            dij_rows.append([f"{label} {conn}-conn", str(m), f"{1e3 * dij / m:.1f}",
+                             fast_name, f"{1e3 * dij_ours / m:.3f}",
+                             f"{dij / dij_ours:.0f}x"])  # fmt: skip
+    return rows, dij_rows
 
 
 def print_table(headers: list[str], rows: list[list[str]]) -> None:
@@ -191,6 +220,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--quick", action="store_true", help="fewer 1024^2 queries")
     args = parser.parse_args()
+    wall = time.perf_counter()
     GridSearcher(np.zeros((2, 2), bool)).search((0, 0), (1, 1), "classic")  # load the engine
     sets = map_sets(args.seed, args.quick)
     print(f"machine: {machine()}")
@@ -198,17 +228,24 @@ def main() -> None:
     print("Variants vs classic A* (8-connected, diagonal sqrt(2), no corner cutting):")
     print_table(["maps", "variant", "expanded/classic", "extra cost % mean", "max",
                  "speed vs classic"], variant_rows(sets, args.repeats))  # fmt: skip
-    print("\nSpeed vs pyastar2d and scipy Dijkstra on the same queries (ratio > 1: ours faster):")
-    print_table(["maps", "queries", "pyastar2d ms", "same graph ms", "x", "Moving AI octile ms",
-                 "x", "Moving AI pruned ms", "x", "scipy dijkstra ms", "x"],
-                speed_rows(sets, args.repeats))  # fmt: skip
-    print("\nx = pyastar2d time / ours (throughput ratio). pyastar2d's 8-connected grid is not the "
-          "product's:\nits diagonals cost 1 and may cut corners (Chebyshev h); 'same graph' runs "
-          "ours on that grid (unit_diagonals),\n'Moving AI' on ours (sqrt(2), no corner cutting), "
-          "a harder problem on the same queries. 4-connected grids are identical.\n"
-          "scipy's Dijkstra solves single-source to every cell (no early exit); its x compares it "
-          "with our fastest optimal\nvariant (pruned; octile when 4-connected) on the first query "
-          "of each map.")  # fmt: skip
+    rows, dij_rows = speed_rows(sets, args.repeats)
+    print(
+        "\nSpeed vs pyastar2d on the same queries (x > 1: ours faster; process CPU time, best of "
+        f"{args.repeats} per query):"
+    )
+    print_table(["maps", "graph", "engine", "queries", "median ms", "median expanded",
+                 "x median", "x total"], rows)  # fmt: skip
+    print("\nx median: the median over queries of pyastar2d's time / ours; x total: the ratio of "
+          "the summed times\n(throughput on this query mix). pyastar2d's 8-connected graph: "
+          "diagonals cost 1 and may cut corners\n(Chebyshev h); the Moving AI graph: sqrt(2) "
+          "diagonals, no corner cutting; its x is against pyastar2d on\npyastar2d's own graph "
+          "(the problems differ, the queries are the same).")  # fmt: skip
+    print(
+        "\nscipy Dijkstra (single source to every cell, no early exit) vs our fastest optimal "
+        "variant, first query of each map:"
+    )
+    print_table(["maps", "n maps", "dijkstra ms", "ours", "ours ms", "x"], dij_rows)
+    print(f"\ntotal wall time {time.perf_counter() - wall:.0f} s")
 
 
 if __name__ == "__main__":

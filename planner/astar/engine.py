@@ -18,7 +18,13 @@ import numpy as np
 from numba import njit
 
 from planner.astar import heap, jps
-from planner.astar.heuristics import heuristic, heuristic_2d, heuristic_abc, octile
+from planner.astar.heuristics import (
+    H_CHEBYSHEV,
+    heuristic,
+    heuristic_2d,
+    heuristic_abc,
+    octile,
+)
 from planner.astar.successors import move_index, table
 
 MODE_TABLE, MODE_JPS, MODE_PRUNE, MODE_UNIT = 0, 1, 2, 3
@@ -37,18 +43,32 @@ _SIDE_B = np.array([0, 0, 0, 0, 0, 1, 0, 1])
 
 @njit(cache=True)
 def run(free, deltas, offsets, costs, sides, nsides, prune, mode, s0, s1, goal, hk, hp, w1, w2,
-        reopen, g, parent, cell_state, h, touched, state, max_exp):  # fmt: skip
+        reopen, g, parent, cell_state, h, touched, state, max_exp, hb, cb, start, omega,
+        ntouched):  # fmt: skip
     """Expand up to max_exp nodes; state = [heap size, expanded, generated, touched].
+
+    start >= 0: a new search, `begin` it first (one call instead of two: each call from Python
+    costs about 1.5 us); start < 0: resume the one in the arrays.
+
+    cb > 0: OPEN is the one-word heap with (hb, cb) key bits (`heap.int_key_bits`; 2D
+    4-connected or unit-diagonal grids, w1 = w2 = 1, no angle term), else the two-word heap;
+    every call of one search passes the same (hb, cb).
 
     Each successor rule has its own copy of the loop (the same pop and relax steps, written out
     in each): one loop holding every rule, or the steps as functions, ran 1.2-1.6x slower,
     measured, so the copies are deliberate.
     """
+    if start >= 0:
+        begin(g, cell_state, touched, ntouched, parent, h, start, goal, hk, hp, omega, w2, s0, s1,
+              state, hb, cb)  # fmt: skip
     if mode == MODE_JPS:
         return _loop_jps(free, s1, goal, hk, hp, w1, w2, reopen, g, parent, cell_state, h,
                          touched, state, max_exp)  # fmt: skip
     if s0 >= free.shape[0] and offsets.shape[0] in (4, 8):
         diag = 0 if offsets.shape[0] == 4 else (2 if mode == MODE_UNIT else 1)
+        if cb > 0:
+            return _loop_grid2d_int(free, s1, diag == 2, goal, hk, hp, g, parent, cell_state, h,
+                                    touched, state, max_exp, hb, cb)  # fmt: skip
         return _loop_grid2d(free, s1, diag, goal, hk, hp, w1, w2, reopen, g,
                             parent, cell_state, h, touched, state, max_exp)  # fmt: skip
     return _loop_table(free, deltas, offsets, costs, sides, nsides, prune, mode == MODE_PRUNE,
@@ -123,6 +143,72 @@ def _loop_grid2d(free, s1, diag, goal, hk, hp, w1, w2, reopen, g, parent, cell_s
             hv = heuristic_2d(b0 + _DB[m], c0 + _DC[m], hk, hp)
             fbox[0] = w1 * ng + w2 * hv
             size = heap.push(h, size, fbits[0], heap.tie(ng, nb))
+            generated += 1
+
+
+@njit(cache=True)
+def _loop_grid2d_int(free, s1, unit, goal, hk, hp, g, parent, cell_state, h, touched, state,
+                     max_exp, hb, cb):  # fmt: skip
+    """`_loop_grid2d` for unit steps and an integer h (Manhattan, or Chebyshev with unit
+    diagonals that may cut corners), f = g + h: OPEN is the one-word heap."""
+    size, expanded, generated, ntouched = state[0], state[1], state[2], state[3]
+    offs = _DB * s1 + _DC
+    moves = 8 if unit else 4
+    chebyshev = hk == H_CHEBYSHEV
+    gb = np.int64(hp[1])
+    gc = np.int64(hp[2])
+    cmask = (np.int64(1) << cb) - 1
+    fshift = hb + cb
+    while True:
+        code = RUNNING
+        node = -1
+        while True:
+            if size == 0:
+                code = EXHAUSTED
+                break
+            if size + 32 > h.shape[0]:
+                code = HEAP_FULL
+                break
+            node = cmask - (h[0] & cmask)
+            if cell_state[node] == CLOSED:
+                size = heap.pop1(h, size)
+                continue
+            if node == goal:
+                code = FOUND
+                break
+            if expanded - state[1] == max_exp:
+                code = BUDGET
+                break
+            cell_state[node] = CLOSED
+            size = heap.pop1(h, size)
+            break
+        if code != RUNNING:
+            state[0], state[1], state[2], state[3] = size, expanded, generated, ntouched
+            return code
+        expanded += 1
+        b0 = node // s1
+        c0 = node - b0 * s1
+        gx = g[node]
+        gi = np.int64(gx) + 1
+        ng = gx + 1.0
+        for m in range(moves):
+            nb = node + offs[m]
+            if free[nb] == 0:
+                continue
+            seen = cell_state[nb]
+            if ng >= g[nb] or seen == CLOSED:
+                continue
+            if seen == UNSEEN:
+                touched[ntouched] = nb
+                ntouched += 1
+            cell_state[nb] = OPEN
+            g[nb] = ng
+            parent[nb] = node
+            db = abs(gb - b0 - _DB[m])
+            dc = abs(gc - c0 - _DC[m])
+            hv = max(db, dc) if chebyshev else db + dc
+            key = ((gi + hv) << fshift) | (hv << cb) | (cmask - nb)
+            size = heap.push1(h, size, key)
             generated += 1
 
 
@@ -247,9 +333,9 @@ def _loop_table(free, deltas, offsets, costs, sides, nsides, prune, pruned, s0, 
 
 @njit(cache=True)
 def begin(g, cell_state, touched, ntouched, parent, h, start, goal, hk, hp, omega, w2, s0, s1,
-          state):  # fmt: skip
+          state, hb, cb):  # fmt: skip
     """Forget the last search (only the cells it touched, not the whole grid), fill `hp` for
-    this goal and omega, and open `start`."""
+    this goal and omega, and open `start` (cb > 0: in the one-word heap, see `run`)."""
     for i in range(ntouched):
         g[touched[i]] = np.inf
         cell_state[touched[i]] = UNSEEN
@@ -262,5 +348,9 @@ def begin(g, cell_state, touched, ntouched, parent, h, start, goal, hk, hp, omeg
     g[start], parent[start], touched[0], cell_state[start] = 0.0, -1, start, OPEN
     fbox = np.empty(1, dtype=np.float64)
     fbox[0] = w2 * heuristic(start, s0, s1, hk, hp)
-    h[0], h[1] = fbox.view(np.int64)[0], start  # the tie key of g = 0 is the cell itself
+    if cb > 0:
+        hv = np.int64(fbox[0])
+        h[0] = (hv << (hb + cb)) | (hv << cb) | (((np.int64(1) << cb) - 1) - start)
+    else:
+        h[0], h[1] = fbox.view(np.int64)[0], start  # the tie key of g = 0 is the cell itself
     state[0], state[1], state[2], state[3] = 1, 0, 1, 1

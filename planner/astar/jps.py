@@ -22,14 +22,20 @@ from numba import njit
 def _straight(free, x, d, p, goal):
     """Next jump point from x along d (p: either perpendicular offset), or -1."""
     n = x
+    a = free[x + p]  # the side cells of the previous cell on the ray
+    b = free[x - p]
     while True:
         n += d
         if free[n] == 0:
             return -1
         if n == goal:
             return n
-        if (free[n + p] and not free[n - d + p]) or (free[n - p] and not free[n - d - p]):
+        a1 = free[n + p]
+        b1 = free[n - p]
+        if (a1 > a) | (b1 > b):  # a side free here but blocked one step back: forced
             return n
+        a = a1
+        b = b1
 
 
 @njit(cache=True)

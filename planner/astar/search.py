@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from planner.astar import engine, heuristics
+from planner.astar import engine, heap, heuristics
 from planner.astar.moves import CONNECTIVITIES, move_table
 from planner.astar.prune3d import prune_table
 from planner.astar.trace import trace
@@ -65,6 +65,7 @@ class GridSearcher:
         self._heap = np.empty(2 * max(64, n // 4), dtype=np.int64)
         self._state = np.zeros(4, dtype=np.int64)
         self._hp = np.zeros(8)  # heuristic parameters, filled by engine.begin
+        self._plans: dict[Variant, tuple] = {}
 
     def _flat(self, cell: tuple[int, ...]) -> int:
         p = self._pad
@@ -104,6 +105,49 @@ class GridSearcher:
             return engine.MODE_PRUNE, ""
         return -1, f"{variant.name} needs an 8-connected 2D or 26-connected 3D grid"
 
+    def _int_key(self, mode: int, hkind: int, v: Variant) -> tuple[int, int]:
+        """(hb, cb) of the one-word heap key when f, g and h are integers (2D, unit steps, tight
+        h, w1 = w2 = 1, no angle term) and the key fits; (0, 0): the two-word heap."""
+        unit_steps = mode == engine.MODE_UNIT or (mode == engine.MODE_TABLE and self.ndim == 2
+                                                  and self.connectivity == 4)  # fmt: skip
+        if not (unit_steps and hkind != heuristics.H_EUCLID and v.w1 == v.w2 == 1.0
+                and v.omega == 0.0):  # fmt: skip
+            return 0, 0
+        rows, cols = self.shape
+        h_max = max(rows, cols) - 1 if self.unit_diagonals else rows + cols - 2
+        return heap.int_key_bits(self.free.size, h_max) or (0, 0)
+
+    def _plan(self, v: Variant) -> tuple:
+        """(mode, reason, heuristic kind, hb, cb, pruning table, label) of a variant on this
+        grid, worked out once per variant (the per-query Python work is most of a small query)."""
+        plan = self._plans.get(v)
+        if plan is None:
+            mode, reason = self._mode(v)
+            tight = heuristics.H_MANHATTAN if self.connectivity in (4, 6) else heuristics.H_OCTILE
+            tight = heuristics.H_CHEBYSHEV if self.unit_diagonals else tight
+            hkind = heuristics.H_EUCLID if v.heuristic == "euclidean" else tight
+            hb, cb = self._int_key(mode, hkind, v)
+            prune = self._prune if mode == engine.MODE_PRUNE else _NO_PRUNE
+            plan = self._plans[v] = (mode, reason, hkind, hb, cb, prune, v.label)
+        return plan
+
+    def _index(self, cell: tuple[int, ...]) -> int:
+        """The flat index of `cell` if it is a free cell of the grid, else -1 (`check` says why)."""
+        if len(cell) != self.ndim:
+            return -1
+        p = self._pad
+        if self.ndim == 2:
+            i, j = int(cell[0]), int(cell[1])
+            if not (0 <= i < self.shape[0] and 0 <= j < self.shape[1]):
+                return -1
+            x = (i + p) * self._s1 + j + p
+        else:
+            i, j, k = int(cell[0]), int(cell[1]), int(cell[2])
+            if not (0 <= i < self.shape[0] and 0 <= j < self.shape[1] and 0 <= k < self.shape[2]):
+                return -1
+            x = (i + p) * self._s0 + (j + p) * self._s1 + k + p
+        return x if self.free[x] else -1
+
     def search(
         self,
         start: tuple[int, ...],
@@ -114,54 +158,50 @@ class GridSearcher:
         """One query; never raises for bad cells or budgets, it says so in the result."""
         t0 = time.perf_counter()
         v = variant if isinstance(variant, Variant) else get_variant(variant)
-        budget = budget or Budget()
-        mode, reason = self._mode(v)
-        reason = reason or self.check(start, goal) or _check_budget(budget)
-        if reason:
-            return GridResult(Status.BAD_INPUT, variant=v.label, reason=reason)
-        s, t = self._flat(tuple(map(int, start))), self._flat(tuple(map(int, goal)))
+        mode, reason, hkind, hb, cb, prune, label = self._plan(v)
+        s, t = self._index(start), self._index(goal)
+        if reason or s < 0 or t < 0 or (budget is not None and _check_budget(budget)):
+            reason = reason or self.check(start, goal) or _check_budget(budget or _NO_BUDGET)
+            return GridResult(Status.BAD_INPUT, variant=label, reason=reason)
+        budget = budget or _NO_BUDGET
         hp = self._hp
-        tight = heuristics.H_MANHATTAN if self.connectivity in (4, 6) else heuristics.H_OCTILE
-        tight = heuristics.H_CHEBYSHEV if self.unit_diagonals else tight
-        hkind = heuristics.H_EUCLID if v.heuristic == "euclidean" else tight
         state = self._state
-        engine.begin(self._g, self._cell_state, self._touched, self._ntouched, self._parent,
-                     self._heap, s, t, hkind, hp, v.omega, v.w2, self._s0, self._s1,
-                     state)  # fmt: skip
-        prune = self._prune if mode == engine.MODE_PRUNE else _NO_PRUNE
         m = self._moves
         left = _NO_LIMIT if budget.max_expansions is None else budget.max_expansions
         while True:
             chunk = left if budget.max_seconds is None else min(left, _CHUNK)
             before = state[1]
             code = engine.run(self.free, m.deltas, m.offsets, m.costs, m.sides, m.nsides, prune,
-                              mode, self._s0, self._s1, t, hkind, hp, v.w1, v.w2, v.reopen,
-                              self._g, self._parent, self._cell_state, self._heap,
-                              self._touched, state, chunk)  # fmt: skip
+                              mode, self._s0, self._s1, t, hkind, hp, v.w1, v.w2,
+                              v.reopen, self._g, self._parent, self._cell_state, self._heap,
+                              self._touched, state, chunk, hb, cb, s, v.omega,
+                              self._ntouched)  # fmt: skip
+            s = -1  # begun: later calls resume
             self._ntouched = int(state[3])
+            if code == engine.FOUND or code == engine.EXHAUSTED:
+                break
             left -= int(state[1] - before)
             elapsed = time.perf_counter() - t0
             if code == engine.HEAP_FULL:
                 self._grow_heap()
                 continue
-            if code != engine.BUDGET:
-                break
             if left <= 0 or (budget.max_seconds is not None and elapsed >= budget.max_seconds):
                 return GridResult(Status.BUDGET_EXHAUSTED, expanded=int(state[1]),
-                                  generated=int(state[2]), seconds=elapsed, variant=v.label,
+                                  generated=int(state[2]), seconds=elapsed, variant=label,
                                   reason=f"budget used up after {int(state[1])} expansions "
                                   f"and {elapsed:.3g} s")  # fmt: skip
         if code == engine.EXHAUSTED:
             return GridResult(Status.NO_PATH, expanded=int(state[1]), generated=int(state[2]),
-                              seconds=time.perf_counter() - t0, variant=v.label,
+                              seconds=time.perf_counter() - t0, variant=label,
                               reason="the goal is not reachable from the start")  # fmt: skip
         path = trace(self._parent, t, self._s0, self._s1, self._pad)[:, 3 - self.ndim :]
         return GridResult(Status.SOLVED, path=path, cost=float(self._g[t]),
                           expanded=int(state[1]), generated=int(state[2]),
-                          seconds=time.perf_counter() - t0, variant=v.label)  # fmt: skip
+                          seconds=time.perf_counter() - t0, variant=label)  # fmt: skip
 
 
 _NO_PRUNE = np.zeros((1, 1, 1, 2), dtype=np.int64)
+_NO_BUDGET = Budget()
 
 
 def _check_budget(budget: Budget) -> str:

@@ -13,7 +13,7 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from planner.astar import VARIANTS, GridSearcher, get_variant, heuristics, plan
+from planner.astar import VARIANTS, GridSearcher, get_variant, heap, heuristics, plan
 from planner.grid_result import Budget, Status
 
 
@@ -246,3 +246,61 @@ def test_bad_grids_raise() -> None:
             GridSearcher(bad)
     with pytest.raises(ValueError, match="connected"):
         GridSearcher(np.zeros((3, 3), bool), connectivity=6)
+
+
+@pytest.mark.parametrize("connectivity, unit", [(4, False), (8, True)])
+def test_one_word_heap_matches_two_word_heap(monkeypatch, connectivity: int, unit: bool) -> None:
+    """Integer f, g and h (4-connected, unit diagonals) run on the one-word heap: the same order,
+    so the same expansions, counts and paths as the two-word heap every other search uses."""
+    rng = np.random.default_rng(5)
+    grids = [
+        rng.random((int(rng.integers(20, 60)), 50)) < rng.uniform(0.05, 0.4) for _ in range(12)
+    ]
+    cases = []
+    for blocked in grids:
+        free = np.argwhere(~blocked)
+        picks = rng.integers(0, len(free), (6, 2))
+        cases.append((blocked, [(tuple(free[i]), tuple(free[j])) for i, j in picks]))
+    variants = ["octile", "weighted"] if unit else ["octile", "classic", "weighted"]
+
+    def run_all():
+        out = []
+        for blocked, queries in cases:
+            searcher = GridSearcher(blocked, connectivity, unit_diagonals=unit)
+            for (start, goal), name in itertools.product(queries, variants):
+                r = searcher.search(start, goal, name)
+                out.append((r.status, r.cost, r.expanded, r.generated, r.path.tolist()))
+        return out
+
+    one_word = GridSearcher(grids[0], connectivity, unit_diagonals=unit)
+    assert one_word._plan(get_variant("octile"))[4] > 0  # the one-word heap is in use
+    first = run_all()
+    monkeypatch.setattr(heap, "int_key_bits", lambda cells, h_max: None)
+    patched = GridSearcher(grids[0], connectivity, unit_diagonals=unit)
+    assert patched._plan(get_variant("octile"))[4] == 0  # now the two-word heap
+    assert run_all() == first
+
+
+def test_int_key_bits() -> None:
+    assert heap.int_key_bits(1026**2, 2046) == (11, 21)  # a 1024^2 grid, 4-connected
+    assert heap.int_key_bits(4098**2, 8190) is not None
+    assert heap.int_key_bits(2**31 - 1, 2**16) is None  # f, h and cell need more than 63 bits
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+def test_same_graph_as_pyastar2d(connectivity: int) -> None:
+    """pyastar2d's 8-connected grid is the `unit_diagonals` one: same optimal costs."""
+    pyastar2d = pytest.importorskip("pyastar2d")
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        blocked, s, t = random_case(rng, (40, 40))
+        start, goal = np.unravel_index(s, blocked.shape), np.unravel_index(t, blocked.shape)
+        weights = np.where(blocked, np.inf, 1.0).astype(np.float32)
+        path = pyastar2d.astar_path(weights, start, goal, connectivity == 8)
+        r = GridSearcher(blocked, connectivity, unit_diagonals=connectivity == 8).search(
+            start, goal, "octile"
+        )
+        if path is None:
+            assert r.status is Status.NO_PATH
+        else:
+            assert r.cost == len(path) - 1
