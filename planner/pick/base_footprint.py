@@ -24,6 +24,10 @@ BASE_BAND_M = (0.05, 0.70)
 """Heights the chassis and the bin on it occupy (with a few cm to spare)."""
 FOOTPRINT_MARGIN_M = 0.03
 CELL_M = 0.02
+ESCAPE_SLACK_M = 0.01
+"""How far past the margin a start may be and still be escaped from: the chassis stands within
+a few mm of a fruit that rolled against it (MuJoCo: 0.5 mm gap; the footprint's points and
+cells: 1.4 mm inside)."""
 
 
 def _half_extents() -> np.ndarray:
@@ -40,13 +44,35 @@ class FootprintChecker:
         pts = grid.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
         radii = np.full(len(pts), CELL_M * np.sqrt(2) / 2)
         low = [f for f in hanging if f.pos[2] - f.radius < BASE_BAND_M[1]]
+        self.low_fruit = tuple(low)
+        """The fruit low enough for the chassis to hit (hanging low, or fallen)."""
         if low:
             pts = np.vstack([pts, [f.pos[:2] for f in low]])
             radii = np.concatenate([radii, [f.radius for f in low]])
         self.points, self.radii = pts, radii
         self.tree = cKDTree(pts) if len(pts) else None
+        self.margin = float(margin)
         self.half = _half_extents() + margin
         self.reach = float(np.hypot(*self.half) + (radii.max() if len(radii) else 0.0))
+
+    def clearance_poses(self, poses: np.ndarray) -> np.ndarray:
+        """poses (N, >=3): the smallest box distance from the grown rectangle at (x, y, yaw) to
+        an occupied point (per point, the largest per-axis gap: negative inside, then it is how
+        deep); +inf where nothing is within reach. Negative exactly where `valid_poses` is False."""
+        poses = np.atleast_2d(poses)
+        out = np.full(len(poses), np.inf)
+        if self.tree is None:
+            return out
+        near = self.tree.query_ball_point(poses[:, :2], self.reach)
+        for k, idx in enumerate(near):
+            if not idx:
+                continue
+            c, s = np.cos(poses[k, 2]), np.sin(poses[k, 2])
+            d = self.points[idx] - poses[k, :2]
+            local = np.abs(np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]]))
+            gap = local - self.half - self.radii[idx][:, None]
+            out[k] = float(np.min(np.max(gap, axis=1)))
+        return out
 
     def valid_poses(self, poses: np.ndarray) -> np.ndarray:
         """poses (N, >=3): True where the rectangle at (x, y, yaw) touches no occupied point."""
@@ -102,6 +128,30 @@ class WholeBodyChecker:
             n = max(1, int(np.ceil(np.max(np.abs(b[k, :3] - a[k, :3])) / resolution)))
             ts = np.linspace(0.0, 1.0, n + 1)[:, None]
             ok[k] = bool(self.footprint.valid_poses(a[k] + ts * (b[k] - a[k])).all())
+        return ok
+
+    def escape_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
+        """a, b (N, dof) -> (N,) bool: segments that may START where the chassis is inside its
+        footprint margin (a fruit fell against it): the arm must be valid all along; the
+        chassis may begin within the margin (up to ESCAPE_SLACK_M past it, for the points'
+        approximation of round things), and must then move away (its clearance never drops)
+        until it is clear, and stay clear."""
+        a, b = np.atleast_2d(a), np.atleast_2d(b)
+        ok = self.arm_vs_world.edges_valid(a, b, resolution)
+        for k in np.flatnonzero(ok):
+            n = max(1, int(np.ceil(np.max(np.abs(b[k, :3] - a[k, :3])) / resolution)))
+            ts = np.linspace(0.0, 1.0, n + 1)[:, None]
+            c = self.footprint.clearance_poses(a[k] + ts * (b[k] - a[k]))
+            inside = c < 0
+            if not inside.any():
+                continue
+            first_clear = int(np.argmin(inside))
+            ok[k] = bool(
+                c[0] > -self.footprint.margin - ESCAPE_SLACK_M
+                and not inside[-1]
+                and not inside[first_clear:].any()
+                and np.all(np.diff(c[: first_clear + 1]) >= -1e-9)
+            )
         return ok
 
     def contacts(self, q: np.ndarray) -> list:

@@ -31,6 +31,8 @@ FOOTPRINT_MARGIN_M = 0.05
 EDGE_RESOLUTION = 0.01
 """Max-norm sampling step (m or rad) when re-checking base segments with the sphere model."""
 ESCAPE_RADIUS_M = 0.6
+FALLEN_Z_M = 0.1
+"""A fruit whose bottom is below this height lies on the floor."""
 CONNECT_TRIES = 64
 
 
@@ -103,29 +105,48 @@ class BasePlanner:
         x, y = float(xy[0]), float(xy[1])
         return f.xmin <= x <= f.xmax and f.ymin <= y <= f.ymax
 
-    def _free_cells_near(self, xy: np.ndarray) -> np.ndarray:
-        """Free cells within ESCAPE_RADIUS_M of xy, nearest first."""
-        cell = self.grid.world_to_cell(xy[None])[0]
-        r = int(np.ceil(ESCAPE_RADIUS_M / self.grid.resolution))
+    def _free_cells_near(self, xy: np.ndarray, grid: OccupancyGrid) -> np.ndarray:
+        """Free cells of `grid` within ESCAPE_RADIUS_M of xy, nearest first."""
+        cell = grid.world_to_cell(xy[None])[0]
+        r = int(np.ceil(ESCAPE_RADIUS_M / grid.resolution))
         offsets = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
         offsets = offsets[np.argsort(np.hypot(offsets[:, 0], offsets[:, 1]), kind="stable")]
         cand = cell + offsets
-        cand = cand[self.grid.contains(cand)]
-        return cand[~self.grid.blocked[tuple(cand.T)]]
+        cand = cand[grid.contains(cand)]
+        return cand[~grid.blocked[tuple(cand.T)]]
 
-    def _connect(self, q, xy, yaw, checker) -> np.ndarray | None:
-        """The nearest free cell (of the first CONNECT_TRIES) that a straight move from xy at
-        fixed yaw reaches collision-free under the sphere model."""
-        cells = self._free_cells_near(xy)[:CONNECT_TRIES]
+    def _grid_for(self, checker: ValidityChecker) -> OccupancyGrid:
+        """The floor grid with the fruit lying on the floor (fallen after a failed pick) blocked
+        too, as discs grown like the trees' cells: the search goes round them instead of the
+        exact check refusing every path that passes one. (Fruit still hanging low are left to
+        the exact check: they hang under the canopy, where stances stand close.)"""
+        low = getattr(getattr(checker, "footprint", None), "low_fruit", ())
+        low = [(np.array(f.pos[:2]), f.radius) for f in low if f.pos[2] - f.radius < FALLEN_Z_M]
+        if not low:
+            return self.grid
+        g = self.grid
+        centres = g.cell_to_world(np.argwhere(np.ones(g.shape, dtype=bool))).reshape(*g.shape, 2)
+        grow = parts.footprint_radius() + FOOTPRINT_MARGIN_M + g.resolution * np.sqrt(2.0) / 2.0
+        blocked = g.blocked.copy()
+        for xy, r in low:
+            blocked |= np.linalg.norm(centres - xy, axis=-1) < grow + r
+        return OccupancyGrid(blocked, g.resolution, g.origin)
+
+    def _connect(self, q, xy, yaw, checker, grid, edges=None) -> np.ndarray | None:
+        """The nearest free cell of `grid` (of the first CONNECT_TRIES) that a straight move
+        from xy at fixed yaw reaches collision-free under the sphere model
+        (`edges(a, b, resolution)` judges the moves instead when given)."""
+        cells = self._free_cells_near(xy, grid)[:CONNECT_TRIES]
         if len(cells) == 0:
             return None
-        ends = self.grid.cell_to_world(cells)
+        ends = grid.cell_to_world(cells)
         seg = np.tile(np.asarray(q, float), (2 * len(cells), 1))
         seg[:, 3:] = HOME_ARM_Q
         seg[:, 2] = yaw
         seg[0::2, :2] = xy
         seg[1::2, :2] = ends
-        ok = checker.edges_valid(seg[0::2], seg[1::2], EDGE_RESOLUTION)
+        edges = edges or checker.edges_valid
+        ok = edges(seg[0::2], seg[1::2], EDGE_RESOLUTION)
         return cells[int(np.argmax(ok))] if ok.any() else None
 
     def _nearest_free_cell(self, xy: np.ndarray) -> np.ndarray | None:
@@ -188,31 +209,45 @@ class BasePlanner:
         full = self._configs(q, np.vstack([inner[:1], inner, inner[-1:]]), yaw0, yaw1)
         return full[1:-1, 2][idx]
 
+    def _escape(self, q: np.ndarray, checker: ValidityChecker):
+        """How to judge the first move when the base starts inside its footprint margin (a
+        fruit fell against the chassis): the checker's `escape_valid` (move away, never
+        closer), or None when the start is valid (or the checker has no such rule)."""
+        start = np.asarray(q, dtype=float).copy()
+        start[3:] = HOME_ARM_Q
+        if not hasattr(checker, "escape_valid") or checker.valid(start[None])[0]:
+            return None
+        return checker.escape_valid
+
     def plan(self, q: np.ndarray, goal: np.ndarray, checker: ValidityChecker) -> PlanResult:
         """Base waypoints (K, 3) of (x, y, yaw) from q's base to `goal`, arm at home."""
         t0 = time.perf_counter()
         stats = PlanStats()
         start_xy, goal_xy = np.asarray(q[:2], float), np.asarray(goal[:2], float)
         yaw0, dyaw = float(q[2]), self._configs(q, np.zeros((2, 2)), q[2], goal[2])[-1, 2]
-        s_cell = self._connect(q, start_xy, yaw0, checker)
-        g_cell = self._connect(q, goal_xy, float(dyaw), checker)
+        escape = self._escape(q, checker)
+        grid = self._grid_for(checker)
+        s_cell = self._connect(q, start_xy, yaw0, checker, grid, escape)
+        g_cell = self._connect(q, goal_xy, float(dyaw), checker, grid)
         if s_cell is None or g_cell is None:
             which = "start" if s_cell is None else "goal"
             return PlanResult.failed(
                 Status.NO_PATH, f"no free floor reachable in a straight line from the {which}", 3
             )
-        res = grid_plan(self.grid, tuple(s_cell), tuple(g_cell), self.variant)
+        res = grid_plan(grid, tuple(s_cell), tuple(g_cell), self.variant)
         stats.expanded = res.expanded
         stats.seconds["search"] = res.seconds
         if not res.solved:
             return PlanResult.failed(res.status, f"floor grid: {res.reason or res.status.value}", 3)
-        cells_xy = self.grid.cell_to_world(res.path)
+        cells_xy = grid.cell_to_world(res.path)
         xy = np.vstack([start_xy, cells_xy, goal_xy])
         t1 = time.perf_counter()
         xy = self._shortcut(q, xy, float(q[2]), float(goal[2]), checker)
         stats.seconds["shortcut"] = time.perf_counter() - t1
         full = self._configs(q, xy, float(q[2]), float(goal[2]))
         ok = checker.edges_valid(full[:-1], full[1:], EDGE_RESOLUTION)
+        if escape is not None:
+            ok[0] = escape(full[:1], full[1:2], EDGE_RESOLUTION)[0]
         if not np.all(ok):
             k = int(np.argmin(ok))
             where = f"segment {k + 1}/{len(ok)} from ({full[k, 0]:.2f}, {full[k, 1]:.2f})"

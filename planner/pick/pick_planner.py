@@ -62,6 +62,8 @@ def inflated(p: Primitive, margin: float) -> Primitive:
 COLUMN_CLEARANCE_M = 0.01
 DROP_HEIGHTS_M = (0.2, 0.3, 0.4)
 """TCP heights above the bin's rim tried, lowest first, when releasing a fruit."""
+DROP_WIDE_SEEDS = 16
+"""Random IK seeds per height when the usual drop seeds give no free pose."""
 
 
 CHASSIS_MARGIN_M = 0.01
@@ -268,6 +270,8 @@ class PickPlanner:
             for pan in (np.pi, -np.pi, 0.0)
         ]
         hold = fruit.radius + 0.002  # TCP to fruit centre while held
+        down = np.array([0.0, 0.0, -1.0])
+        checks = []
         for height in DROP_HEIGHTS_M:
             tcp = np.array([xy[0], xy[1], center[2] + half[2] + height + 2 * hold])
             top = tcp[2] - hold - fruit.radius - 0.01
@@ -279,13 +283,29 @@ class PickPlanner:
                 kind="fruit",
             )
             checker = self.arm_checker(q, hanging, None, (column,), payload)
+            checks.append((tcp, checker))
             for seed in seeds:
-                res = self.ik.solve(
-                    IKTarget(tcp, axis=np.array([0.0, 0.0, -1.0])), seed, rng=rng, n_seeds=4
-                )
+                res = self.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=4)
                 arm = res.q[self.robot.arm_slice]
                 if res.ok and checker.valid(arm[None])[0]:
                     return arm
+        # From the usual seeds IK keeps landing on the same one or two arm shapes (over the
+        # shoulder, or reaching across the drop point); under a low branch both can fail while
+        # other branches of the IK (elbow down, wrist flipped) are free. Seed widely, and of
+        # what is free at the lowest height take the pose nearest to where the arm is (2-norm:
+        # the far ones are the ones the arm planner fails to reach in its budget).
+        here = q[self.robot.arm_slice]
+        for tcp, checker in checks:
+            found = []
+            for _ in range(DROP_WIDE_SEEDS):
+                seed = q.copy()
+                seed[self.robot.arm_slice] = rng.uniform(-np.pi, np.pi, 6)
+                res = self.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=1)
+                arm = res.q[self.robot.arm_slice]
+                if res.ok and checker.valid(arm[None])[0]:
+                    found.append(arm)
+            if found:
+                return min(found, key=lambda a: float(np.linalg.norm(a - here)))
         return None
 
     @property

@@ -6,7 +6,9 @@ import pytest
 
 from planner.pick.base_path import BasePlanner
 from planner.pick.pick_planner import PickPlanner
+from robots import parts
 from scenes import generators
+from scenes.model import Fruit
 
 
 @pytest.fixture(scope="module")
@@ -62,3 +64,46 @@ def test_base_ok_is_the_floor(setting):
     f = scene.floor
     assert bp.base_ok(np.array([f.xmin + 0.1, f.ymin + 0.1]))
     assert not bp.base_ok(np.array([f.xmax + 0.1, 0.0]))
+
+
+def _fallen_fruit(scene, q, gap: float, radius: float = 0.04) -> Fruit:
+    """A fruit lying on the floor `gap` in front of the chassis' front face (base pose q)."""
+    hx = parts.BASE_GEOMS[0].size[0]
+    c, s = np.cos(q[2]), np.sin(q[2])
+    d = hx + gap + radius
+    at = (float(q[0] + c * d), float(q[1] + s * d), radius)
+    return Fruit("fallen", at, radius, at, 1.0)
+
+
+def test_base_leaves_a_fruit_that_rolled_against_it(robot, setting):
+    """A fruit that fell after a failed pick and came to rest against the chassis, inside the
+    footprint margin (seed 35: every later fruit was 'unreachable'): the base backs away."""
+    scene, planner, _ = setting
+    q = robot.configuration(scene.base_start.x, scene.base_start.y, 0.0)
+    fruit = _fallen_fruit(scene, q, gap=0.001)
+    checker = planner.whole_body_checker([fruit], None)
+    assert not checker.valid(q[None])[0]  # inside the margin
+    plan = planner.base.plan(q, np.array([0.8, scene.base_start.y, 0.0]), checker)  # past it
+    assert plan.solved, plan.reason
+    full = np.tile(q, (len(plan.waypoints), 1))
+    full[:, :3] = plan.waypoints
+    # the first move takes the chassis away from the fruit, then everything is clear
+    c = checker.footprint.clearance_poses(np.linspace(full[0], full[1], 50))
+    first_clear = int(np.argmax(c >= 0))
+    assert first_clear > 0 and np.all(np.diff(c[: first_clear + 1]) >= -1e-9)
+    assert np.all(c[first_clear:] >= 0)
+    assert checker.edges_valid(full[1:-1], full[2:], 0.005).all()
+
+
+def test_escape_never_drives_into_the_fruit(robot, setting):
+    scene, planner, _ = setting
+    q = robot.configuration(scene.base_start.x, scene.base_start.y, 0.0)
+    checker = planner.whole_body_checker([_fallen_fruit(scene, q, gap=0.001)], None)
+    ahead, back = q.copy(), q.copy()
+    ahead[0] += 0.2
+    back[0] -= 0.2
+    assert not checker.escape_valid(q[None], ahead[None], 0.01)[0]
+    assert checker.escape_valid(q[None], back[None], 0.01)[0]
+    # a fruit deep under the chassis is no start to escape from
+    deep = planner.whole_body_checker([_fallen_fruit(scene, q, gap=-0.05)], None)
+    assert not deep.escape_valid(q[None], back[None], 0.01)[0]

@@ -5,7 +5,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from planner.pick import pick_planner
 from planner.pick.pick_planner import PAYLOAD_MARGIN_M, Payload, PickPlanner
+from robots import parts
 from scenes import generators
 from scenes.model import Fruit
 
@@ -43,3 +45,40 @@ def test_payload_sphere_keeps_its_clearance(robot, setting, gap, free_with_fruit
     held = planner.arm_checker(q, hanging, None, payload=Payload(tuple(HOLD), RADIUS))
     assert bare.valid(arm)[0]  # the tool alone is far from it
     assert held.valid(arm)[0] == free_with_fruit
+
+
+SEED_35_AFTER_PULL = np.array(
+    [-0.736485, 2.88305, 0.63382, -0.178417, -1.39777, 1.276329, -3.020348, -1.386408, 0.0]
+)
+"""Orchard seed 35: the robot holding apple_1_0_0 just off its stem, under branch_1_0_1."""
+
+
+@pytest.fixture(scope="module")
+def under_a_branch(robot):
+    scene = generators.generate("orchard", 35)
+    planner = PickPlanner(robot, scene, "de-astar", 35)
+    fruit = next(f for f in scene.fruit if f.name == "apple_1_0_0")
+    hanging = [f for f in scene.fruit if f.name != fruit.name]
+    payload = Payload((0.0, 0.0, fruit.radius + 0.122), fruit.radius)
+    return planner, fruit, hanging, payload
+
+
+def test_drop_pose_found_under_a_low_branch(robot, under_a_branch, monkeypatch):
+    """Both usual drop seeds (over the shoulder, across the drop point) put the upper arm into
+    the branch or the fruit's fall; a wider IK seeding finds a free pose, and a reachable one
+    (the fruit used to be let go next to the base, which then could not drive away)."""
+    planner, fruit, hanging, payload = under_a_branch
+    q = SEED_35_AFTER_PULL
+    monkeypatch.setattr(pick_planner, "DROP_WIDE_SEEDS", 0)
+    rng = np.random.default_rng(0)
+    assert planner.drop_configuration(q, hanging, fruit, rng, payload) is None
+    monkeypatch.undo()
+    drop = planner.drop_configuration(q, hanging, fruit, rng, payload)
+    assert drop is not None
+    assert planner.arm_checker(q, hanging, None, payload=payload).valid(drop[None])[0]
+    tcp = robot.tcp_pose(np.r_[q[:3], drop]).translation
+    center, half = parts.bin_inner_box()
+    c, s = np.cos(q[2]), np.sin(q[2])
+    local = np.array([[c, s], [-s, c]]) @ (tcp[:2] - q[:2])
+    assert np.all(np.abs(local - np.array(center[:2])) < 1e-3)  # over the bin's middle
+    assert planner.arm_path(q, drop, hanging, None, payload).solved
