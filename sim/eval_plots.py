@@ -49,12 +49,10 @@ def write_plots(rows: list[dict], out_dir: Path) -> list[str]:
         fig, ax = plt.subplots(figsize=(max(4.0, 1.2 * len(groups)), 3.2))
         x = np.arange(len(groups))
         y = np.array([g.success_reachable for g in groups])
-        err = np.array(
-            [
-                [y[i] - g.success_reachable_ci[0], g.success_reachable_ci[1] - y[i]]
-                for i, g in enumerate(groups)
-            ]
-        ).T
+        lo = np.array([g.success_reachable_ci[0] for g in groups])
+        hi = np.array([g.success_reachable_ci[1] for g in groups])
+        # a Wilson bound can sit 1e-16 inside the rate it brackets: clip the bars at zero
+        err = np.clip(np.stack([y - lo, hi - y]), 0.0, None)
         ax.bar(x, 100 * y, yerr=100 * err, capsize=4, color="tab:green")
         ax.set_xticks(x, [f"{g.planner}\n{g.scene} {g.sway:g} m" for g in groups], fontsize=8)
         ax.set_ylabel("success over reachable (%)")
@@ -89,8 +87,8 @@ def write_plots(rows: list[dict], out_dir: Path) -> list[str]:
                 [g.sway for g in gs],
                 [100 * g.success_reachable for g in gs],
                 yerr=[
-                    [100 * (g.success_reachable - g.success_reachable_ci[0]) for g in gs],
-                    [100 * (g.success_reachable_ci[1] - g.success_reachable) for g in gs],
+                    [max(0.0, 100 * (g.success_reachable - g.success_reachable_ci[0])) for g in gs],
+                    [max(0.0, 100 * (g.success_reachable_ci[1] - g.success_reachable)) for g in gs],
                 ],
                 marker="o",
                 capsize=3,

@@ -26,11 +26,15 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     """Wilson score interval of k successes in n trials (nan, nan when n == 0)."""
     if n == 0:
         return (math.nan, math.nan)
+    if not 0 <= k <= n:
+        raise ValueError(f"wilson: need 0 <= k <= n, got k={k}, n={n}")
     p = k / n
     den = 1 + z * z / n
     mid = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, mid - half), min(1.0, mid + half))
+    lo = 0.0 if k == 0 else max(0.0, mid - half)  # exact at the ends (rounding left 1 - 2e-16)
+    hi = 1.0 if k == n else min(1.0, mid + half)
+    return (lo, hi)
 
 
 def planning_total(row: dict) -> float:

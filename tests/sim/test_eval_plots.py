@@ -22,3 +22,15 @@ def test_plots_without_sweep(tmp_path):
 def test_sway_plot_when_swept(tmp_path):
     names = write_plots(_rows([0.0, 0.02, 0.05]), tmp_path)
     assert "sway.png" in names and (tmp_path / "sway.png").stat().st_size > 1000
+
+
+def test_all_picked_plots(tmp_path):
+    """Success 100%: the Wilson upper bound may round 1e-16 below the rate (was a crash)."""
+    rows = [
+        {**_row(p, s, n, n), "fruits_total": n, "sway": sw}
+        for p in ("de-astar", "improved-astar")
+        for s, n in enumerate((4, 11, 12))  # 27 of 27: rounds badly
+        for sw in (0.0, 0.05)
+    ]
+    names = write_plots(rows, tmp_path)
+    assert "success.png" in names and "sway.png" in names

@@ -15,6 +15,13 @@ def test_wilson_matches_scipy(k, n):
     assert wilson(k, n) == pytest.approx((ref.low, ref.high), abs=1e-12)
 
 
+@pytest.mark.parametrize("n", range(1, 200))
+def test_wilson_is_exact_at_the_ends(n):
+    assert wilson(n, n)[1] == 1.0 and wilson(0, n)[0] == 0.0
+    lo, hi = wilson(n // 2, n)
+    assert lo <= (n // 2) / n <= hi
+
+
 def test_wilson_of_no_trials_is_nan():
     assert all(math.isnan(x) for x in wilson(0, 0))
 
