@@ -62,7 +62,7 @@ def _time_table(groups: list[GroupSummary]) -> list[str]:
             _num(g.cycle_with_base_s, ".1f"),
             _num(g.cycle_arm_only_s, ".1f"),
             _num(g.picks_per_hour, ".0f"),
-            *[_num(g.planning_s_per_episode.get(s, math.nan), ".3f") for s in stages],
+            *[_num(g.planning_s_per_episode.get(s, math.nan), ".3g") for s in stages],
             _num(g.joint_path_rad_per_pick),
             _num(g.tcp_path_m_per_pick),
         ]
