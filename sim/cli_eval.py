@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -32,7 +33,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--planner", action="append", help=f"repeatable (default {DEFAULT_PLANNER})")
     p.add_argument("--sway", action="append", type=float, help="amplitude m; repeat to sweep")
     p.add_argument("--fruits", type=int, default=None, help="pick at most K fruit per episode")
-    p.add_argument("--workers", type=int, default=1, help="parallel episodes (one thread each)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="parallel episodes, one thread each (default: the number of cores)",
+    )
     p.add_argument("--backend", choices=BACKENDS, default="local")
     p.add_argument("--address", default=None, help="Ray cluster address ('auto': the local one)")
     p.add_argument("--record", choices=RECORD_MODES, default="none", help="which .rrd to keep")
