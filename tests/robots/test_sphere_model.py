@@ -8,8 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robots import fit_spheres
+from robots.fit_spheres import input_digest
 from robots.parts import PartGeom
+from robots.sphere_fit_settings import SPHERE_COUNTS
+from robots.sphere_fit_surface import link_geoms
 from robots.sphere_model import load_sphere_model
 from robots.stl import read_stl
 from robots.ur5_source import UR5_LINKS, ur5_collision_mesh
@@ -100,12 +102,12 @@ def test_loader_returns_arrays_per_link() -> None:
 
 def test_json_is_in_sync_with_the_fit_inputs() -> None:
     model = load_sphere_model()
-    assert model.input_digest == fit_spheres.input_digest(), (
+    assert model.input_digest == input_digest(), (
         "robots/data/spheres.json is stale: rerun `python -m robots.fit_spheres`"
     )
-    assert set(model.links) == set(fit_spheres.SPHERE_COUNTS)
+    assert set(model.links) == set(SPHERE_COUNTS)
     for link in model.links:
-        assert len(model.radii[link]) <= fit_spheres.SPHERE_COUNTS[link]
+        assert len(model.radii[link]) <= SPHERE_COUNTS[link]
 
 
 @pytest.mark.parametrize("link", UR5_LINKS)
@@ -124,7 +126,7 @@ def test_mesh_faces_are_inside_not_only_vertices(link: str) -> None:
 
 @pytest.mark.parametrize("link", PRIMITIVE_LINKS)
 def test_primitive_corners_rims_and_faces_are_inside(link: str) -> None:
-    for g in fit_spheres.link_geoms()[link]:
+    for g in link_geoms()[link]:
         points = primitive_surface_points(g)
         outside = points[~inside_union(link, points)]
         assert len(outside) == 0, f"{link}/{g.name}: {len(outside)} points out, e.g. {outside[:3]}"
@@ -139,7 +141,7 @@ def test_spheres_are_not_absurdly_loose(link: str) -> None:
     box_volume = float(np.prod(hi - lo))
     union = box_volume * float(np.mean(inside_union(link, q)))
     if link in PRIMITIVE_LINKS:
-        solid = box_volume * float(np.mean(inside_primitives(fit_spheres.link_geoms()[link], q)))
+        solid = box_volume * float(np.mean(inside_primitives(link_geoms()[link], q)))
     else:
         solid = signed_volume(mesh_triangles(link))
     ratio = union / solid
