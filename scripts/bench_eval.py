@@ -8,18 +8,19 @@ Runs the same episodes (orchard, `--fruits K`, seeds from 0) through `run_specs`
 Prints the absolute walls, the sum of per-episode walls (the work), and the machine. Every run
 must give the same episode metrics (checked; timings excluded).
 
-    .venv/bin/python scripts/bench_eval.py --episodes 20 --ray-episodes 40 --fruits 2
+    .venv/bin/python scripts/bench_eval.py --episodes 20 --ray-episodes 40 --fruits 4
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from sim import provenance
 from sim.episode_job import EpisodeSpec
 from sim.episode_metrics import TIMING_KEYS
-from sim.eval_backends import run_specs
+from sim.eval_backends import ONE_THREAD, run_specs
 
 
 def timed(specs: list[EpisodeSpec], backend: str, workers: int) -> tuple[float, float, dict, float]:
@@ -30,6 +31,7 @@ def timed(specs: list[EpisodeSpec], backend: str, workers: int) -> tuple[float, 
     if backend == "ray":
         import ray
 
+        os.environ.update(ONE_THREAD)  # as run_ray does for a local Ray
         ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
         startup = time.perf_counter() - t0
     try:
@@ -55,7 +57,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=20, help="episodes of the 1-vs-2 comparison")
     ap.add_argument("--ray-episodes", type=int, default=40, help="episodes of local vs Ray")
-    ap.add_argument("--fruits", type=int, default=2, help="fruit per episode")
+    ap.add_argument("--fruits", type=int, default=4, help="fruit per episode")
     ap.add_argument("--planner", default="de-astar")
     args = ap.parse_args()
     host = provenance.host()

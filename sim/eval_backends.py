@@ -24,6 +24,14 @@ ONE_THREAD = {
 OnResult = Callable[[dict], None]
 
 
+def _restore(saved: dict[str, str | None]) -> None:
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
 def run_local(specs: Sequence[EpisodeSpec], workers: int, on_result: OnResult) -> None:
     """A pool of `workers` spawned processes (spawn: no state inherited from this process).
     The one-thread variables are set while the pool runs, so the children start with them."""
@@ -44,11 +52,7 @@ def run_local(specs: Sequence[EpisodeSpec], workers: int, on_result: OnResult) -
                 on_result(fut.result())
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        _restore(saved)
 
 
 def run_ray(
@@ -60,17 +64,15 @@ def run_ray(
     import ray
 
     owned = not ray.is_initialized()
+    saved = {k: os.environ.get(k) for k in ONE_THREAD}
     if owned:
-        runtime_env = {"env_vars": dict(ONE_THREAD)}
-        if address:
-            ray.init(address=address, runtime_env=runtime_env, log_to_driver=False)
-        else:
+        if address:  # a running cluster: its workers get the variables through the job's env
             ray.init(
-                num_cpus=workers,
-                include_dashboard=False,
-                runtime_env=runtime_env,
-                log_to_driver=False,
+                address=address, runtime_env={"env_vars": dict(ONE_THREAD)}, log_to_driver=False
             )
+        else:  # a local Ray: raylet and workers inherit this process's environment
+            os.environ.update(ONE_THREAD)
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(run_episode)
         pending = [task.remote(s) for s in specs]
@@ -81,6 +83,7 @@ def run_ray(
     finally:
         if owned:
             ray.shutdown()
+        _restore(saved)
 
 
 def run_specs(
