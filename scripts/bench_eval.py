@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import time
 
 from sim import provenance
@@ -59,6 +60,8 @@ def main() -> None:
     ap.add_argument("--ray-episodes", type=int, default=40, help="episodes of local vs Ray")
     ap.add_argument("--fruits", type=int, default=4, help="fruit per episode")
     ap.add_argument("--planner", default="de-astar")
+    ap.add_argument("--rounds", type=int, default=2, help="local/Ray alternations")
+    ap.add_argument("--skip-workers", action="store_true", help="only local vs Ray")
     args = ap.parse_args()
     host = provenance.host()
     print(f"machine: {host['cpu']}, {host['cores']} cores, {host['platform']}")
@@ -66,6 +69,12 @@ def main() -> None:
     def specs(n: int) -> list[EpisodeSpec]:
         return [EpisodeSpec("orchard", s, args.planner, args.fruits) for s in range(n)]
 
+    if not args.skip_workers:
+        workers_table(args, specs)
+    ray_table(args, specs)
+
+
+def workers_table(args, specs) -> None:
     w1, work1, m1, _ = timed(specs(args.episodes), "local", 1)
     w2, work2, m2, _ = timed(specs(args.episodes), "local", 2)
     assert m1 == m2, "1 and 2 workers gave different metrics"
@@ -75,16 +84,25 @@ def main() -> None:
     print(f"      2 {w2:8.1f} {work2:10.1f}")
     print(f"speed-up 2 vs 1 workers: {w1 / w2:.2f}x (target >= 1.8x)")
 
-    wl, workl, ml, _ = timed(specs(args.ray_episodes), "local", 2)
-    wr, workr, mr, start = timed(specs(args.ray_episodes), "ray", 2)
-    assert ml == mr, "Ray and the local pool gave different metrics"
-    print(f"\n{args.ray_episodes} episodes, 2 workers")
-    print("backend   wall s   sum of episode walls s")
-    print(f"local   {wl:8.1f} {workl:10.1f}")
-    print(f"ray     {wr:8.1f} {workr:10.1f}   (ray.init {start:.1f} s)")
+
+def ray_table(args, specs) -> None:
+    n, rounds = args.ray_episodes, args.rounds
+    print(f"\n{n} episodes, 2 workers, local and Ray alternating ({rounds} rounds)")
+    print("round backend   wall s   sum of episode walls s")
+    ratios, ratios_no_start = [], []
+    for k in range(args.rounds):
+        wl, workl, ml, _ = timed(specs(args.ray_episodes), "local", 2)
+        wr, workr, mr, start = timed(specs(args.ray_episodes), "ray", 2)
+        assert ml == mr, "Ray and the local pool gave different metrics"
+        print(f"{k:5d} local   {wl:8.1f} {workl:10.1f}")
+        print(f"{k:5d} ray     {wr:8.1f} {workr:10.1f}   (ray.init {start:.1f} s)")
+        ratios.append(wr / wl)
+        ratios_no_start.append((wr - start) / wl)
+    med, med_ns = statistics.median(ratios), statistics.median(ratios_no_start)
     print(
-        f"Ray overhead: {100 * (wr / wl - 1):+.1f}% with start-up, "
-        f"{100 * ((wr - start) / wl - 1):+.1f}% without (target <= 10%)"
+        f"Ray overhead (median of rounds): {100 * (med - 1):+.1f}% with start-up, "
+        f"{100 * (med_ns - 1):+.1f}% without (target <= 10%); per round: "
+        + ", ".join(f"{100 * (r - 1):+.1f}%" for r in ratios)
     )
 
 

@@ -20,7 +20,20 @@ from pathlib import Path
 
 from sim.errors import InputError
 
-SPEC_COLUMNS = ("scene", "seed", "planner", "sway", "fruits", "status", "error", "recording")
+SPEC_COLUMNS = (
+    "scene",
+    "seed",
+    "planner",
+    "sway",
+    "fruits",
+    "record",
+    "log_rate_hz",
+    "status",
+    "error",
+    "recording",
+)
+"""The episode's settings and outcome; the flattened metrics (versions, host, git revision
+included) follow."""
 LIST_KEYS = ("fruit", "bodies_touched")
 """Metrics that are lists: stored as JSON text in one column."""
 
@@ -59,6 +72,8 @@ def result_row(result: dict) -> dict:
         "planner": spec["planner"],
         "sway": spec["sway"],
         "fruits": spec["fruits"],
+        "record": spec["record"],
+        "log_rate_hz": spec["log_rate_hz"],
         "status": result["status"],
         "error": result.get("error", ""),
         "recording": result.get("recording") or "",
