@@ -17,9 +17,11 @@ list; row 0 (the start, which has no parent) prunes nothing.
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
-from planner.astar.moves import MoveTable
+from planner.astar.moves import MoveTable, move_table
 
 _EPS = 1e-9
 
@@ -53,12 +55,8 @@ def _alternatives(d: int, e: int, table: MoveTable) -> list[frozenset[int]]:
     return sorted(minimal, key=lambda s: (len(s), sorted(s)))
 
 
-def prune_table(table: MoveTable) -> np.ndarray:
-    """The (1 + M, M, K, L) int64 pruning table for a move table.
-
-    Detours reach two cells from x along an axis, so the grid needs a padding of 2 (the searcher
-    pads 3D grids so); with it, distinct cells have distinct flat offsets.
-    """
+def _build(table: MoveTable) -> np.ndarray:
+    """The (1 + M, M, K, L) int64 pruning table for a move table (pure Python, ~150 ms)."""
     m = len(table.offsets)
     rows = {(d, e): _alternatives(d, e, table) for d in range(m) for e in range(m)}
     k = max(1, max(len(a) for a in rows.values()) + 1)
@@ -68,4 +66,45 @@ def prune_table(table: MoveTable) -> np.ndarray:
         for i, cells in enumerate(alts):
             out[1 + d, e, i, 0] = 1
             out[1 + d, e, i, 1 : 1 + len(cells)] = sorted(cells)
+    return out
+
+
+_REF_STRIDES = (25, 5)
+"""Strides at which each cell within 2 of x along every axis has its own flat offset (base-5
+digits -2..2); the table is built once at these and re-expressed at a grid's own strides."""
+
+
+@cache
+def _reference_table() -> np.ndarray:
+    return _build(move_table(3, 26, _REF_STRIDES))
+
+
+def _decode(offsets: np.ndarray) -> np.ndarray:
+    """Reference flat offsets -> (n, 3) (a, b, c) deltas."""
+    c = (offsets + 2) % 5 - 2
+    rest = (offsets - c) // 5
+    b = (rest + 2) % 5 - 2
+    a = (rest - b) // 5
+    return np.stack([a, b, c], axis=-1)
+
+
+def prune_table(table: MoveTable) -> np.ndarray:
+    """The (1 + M, M, K, L) int64 pruning table for a 26-connected 3D move table.
+
+    Detours reach two cells from x along an axis, so the grid needs a padding of 2 (the searcher
+    pads 3D grids so); with it, distinct cells have distinct flat offsets. The detour sets do not
+    depend on the grid's shape, so they are found once (cached) and only their flat offsets are
+    recomputed per grid.
+    """
+    ref = _reference_table()
+    if len(table.offsets) != ref.shape[1] or not np.array_equal(
+        table.deltas, move_table(3, 26, _REF_STRIDES).deltas
+    ):
+        return _build(table)
+    index = {tuple(d): int(o) for d, o in zip(table.deltas, table.offsets, strict=True)}
+    strides = np.array([index[(1, 0, 0)], index[(0, 1, 0)], 1], dtype=np.int64)
+    out = ref.copy()
+    cells = out[..., 1:]
+    used = cells != 0
+    cells[used] = _decode(cells[used]) @ strides
     return out

@@ -304,3 +304,13 @@ def test_same_graph_as_pyastar2d(connectivity: int) -> None:
             assert r.status is Status.NO_PATH
         else:
             assert r.cost == len(path) - 1
+
+
+@pytest.mark.parametrize("strides", [(52 * 52, 52), (90 * 86, 86), (19 * 7, 7), (9 * 5, 5)])
+def test_3d_prune_table_reused_across_shapes_equals_a_fresh_build(strides):
+    """The pruning table is built once at reference strides and re-expressed per grid."""
+    from planner.astar import prune3d
+    from planner.astar.moves import move_table
+
+    table = move_table(3, 26, strides)
+    assert np.array_equal(prune3d.prune_table(table), prune3d._build(table))
