@@ -39,6 +39,10 @@ _DB = np.array([0, 0, 1, -1, 1, 1, -1, -1])
 _DC = np.array([1, -1, 0, 0, 1, -1, 1, -1])
 _SIDE_A = np.array([0, 0, 0, 0, 2, 2, 3, 3])
 _SIDE_B = np.array([0, 0, 0, 0, 0, 1, 0, 1])
+# Each loop below writes out the same "select the next node" block (pop stale entries, stop on
+# empty / full heap, goal or budget). Factored into an njit helper returning (code, node, size) it
+# measured 1.9x -> 1.45x of pyastar2d on 1024^2 4-connected maps (scripts/bench_grid.py, 3 runs
+# each, inline="always" or not), so the copies stay.
 
 
 @njit(cache=True)
