@@ -55,39 +55,35 @@ class FootprintChecker:
         self.half = _half_extents() + margin
         self.reach = float(np.hypot(*self.half) + (radii.max() if len(radii) else 0.0))
 
+    def _near(self, poses: np.ndarray):
+        """For each pose with occupied points within reach: (k, |point| in the pose's frame
+        (n, 2), their radii (n, 1))."""
+        if self.tree is None:
+            return
+        near = self.tree.query_ball_point(poses[:, :2], self.reach)
+        for k, idx in enumerate(near):
+            if not idx:
+                continue
+            c, s = np.cos(poses[k, 2]), np.sin(poses[k, 2])
+            d = self.points[idx] - poses[k, :2]
+            local = np.abs(np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]]))
+            yield k, local, self.radii[idx][:, None]
+
     def clearance_poses(self, poses: np.ndarray) -> np.ndarray:
         """poses (N, >=3): the smallest box distance from the grown rectangle at (x, y, yaw) to
         an occupied point (per point, the largest per-axis gap: negative inside, then it is how
         deep); +inf where nothing is within reach. Negative exactly where `valid_poses` is False."""
         poses = np.atleast_2d(poses)
         out = np.full(len(poses), np.inf)
-        if self.tree is None:
-            return out
-        near = self.tree.query_ball_point(poses[:, :2], self.reach)
-        for k, idx in enumerate(near):
-            if not idx:
-                continue
-            c, s = np.cos(poses[k, 2]), np.sin(poses[k, 2])
-            d = self.points[idx] - poses[k, :2]
-            local = np.abs(np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]]))
-            gap = local - self.half - self.radii[idx][:, None]
-            out[k] = float(np.min(np.max(gap, axis=1)))
+        for k, local, r in self._near(poses):
+            out[k] = float(np.min(np.max(local - self.half - r, axis=1)))
         return out
 
     def valid_poses(self, poses: np.ndarray) -> np.ndarray:
         """poses (N, >=3): True where the rectangle at (x, y, yaw) touches no occupied point."""
         poses = np.atleast_2d(poses)
         out = np.ones(len(poses), dtype=bool)
-        if self.tree is None:
-            return out
-        near = self.tree.query_ball_point(poses[:, :2], self.reach)
-        for k, idx in enumerate(near):
-            if not idx:
-                continue
-            c, s = np.cos(poses[k, 2]), np.sin(poses[k, 2])
-            d = self.points[idx] - poses[k, :2]
-            local = np.abs(np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]]))
-            r = self.radii[idx][:, None]
+        for k, local, r in self._near(poses):
             out[k] = not np.any(np.all(local < self.half + r, axis=1))
         return out
 
