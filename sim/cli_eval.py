@@ -13,6 +13,7 @@ import itertools
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 from sim import provenance
@@ -24,6 +25,8 @@ from sim.recording import DEFAULT_RATE_HZ
 from sim.scene_source import resolve_scene
 
 DEFAULT_PLANNER = "de-astar"
+CSV_EVERY_S = 5.0
+"""While running, results.csv is rewritten at most this often (episodes/ is stored at once)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -147,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
     specs = _specs(args, seeds, args.out)
     wanted = {s.key for s in specs}
     todo = [s for s in specs if s.key not in results]
-    results = {k: v for k, v in results.items() if k in wanted}
+    rows = {k: result_row(v) for k, v in results.items() if k in wanted}
+    last_csv = [0.0]
     from tqdm import tqdm
 
     bar = tqdm(
@@ -161,8 +165,10 @@ def run(args: argparse.Namespace) -> int:
 
     def on_result(result: dict) -> None:
         store.add(result)
-        results[result["key"]] = result
-        store.write_csv(_rows(results))
+        rows[result["key"]] = result_row(result)
+        if time.monotonic() - last_csv[0] >= CSV_EVERY_S:
+            store.write_csv(_sorted(rows))
+            last_csv[0] = time.monotonic()
         bar.update(1)
         if result["status"] != "ok":
             bar.write(f"picksim: episode {result['key']} failed: {result['error']}")
@@ -172,19 +178,19 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         bar.close()
         sys.stderr.write(
-            f"picksim: interrupted with {len(results)}/{len(specs)} episodes stored in "
+            f"picksim: interrupted with {len(rows)}/{len(specs)} episodes stored in "
             f"{args.out}; continue with --resume\n"
         )
         return 130
     bar.close()
-    rows = _rows(results)
-    finish(store, rows, settings)
-    _print_summary(rows, args.out)
+    table = _sorted(rows)
+    finish(store, table, settings)
+    _print_summary(table, args.out)
     return 0
 
 
-def _rows(results: dict[str, dict]) -> list[dict]:
-    return sorted((result_row(r) for r in results.values()), key=sort_key)
+def _sorted(rows: dict[str, dict]) -> list[dict]:
+    return sorted(rows.values(), key=sort_key)
 
 
 def _print_summary(rows: list[dict], out: Path) -> None:

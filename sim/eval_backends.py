@@ -48,7 +48,7 @@ def run_local(specs: Sequence[EpisodeSpec], workers: int, on_result: OnResult) -
         pending = {pool.submit(run_episode, s) for s in specs}
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in sorted(done, key=id):
+            for fut in done:
                 on_result(fut.result())
     finally:
         pool.shutdown(wait=True, cancel_futures=True)

@@ -5,7 +5,7 @@ Layout of the output folder:
 - `episodes/<key>.json`    one finished episode each, written to a temporary file, fsync'ed and
                            renamed: a kill at any moment leaves either the whole file or none;
 - `results.csv`, `results.parquet`  one row per episode (spec columns, then flattened metrics),
-                           rewritten atomically from `episodes/` (after each episode for the CSV).
+                           rewritten atomically (the CSV at most every few seconds while running).
 `--resume` reloads `episodes/` and runs only the missing keys; the settings must match.
 """
 
@@ -145,9 +145,6 @@ class ResultStore:
 
     def add(self, result: dict) -> None:
         atomic_write(self.episodes / f"{result['key']}.json", _json_bytes(result))
-
-    def rows(self) -> list[dict]:
-        return sorted((result_row(r) for r in self.load().values()), key=sort_key)
 
     def write_csv(self, rows: list[dict]) -> None:
         buf = io.StringIO()
