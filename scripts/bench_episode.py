@@ -17,39 +17,31 @@ import tempfile
 import time
 from pathlib import Path
 
-from robots.robot import load_robot
-from scenes.generators import generate
 from sim import provenance
-from sim.pick_episode import PickEpisode
-from sim.recording import EpisodeRecorder
-from sim.world import build_world
+from sim.episode_job import process_robot, run_pick
 
 
 def run_one(seed: int, fruits: int, record: bool, planner: str) -> dict:
     t0 = time.perf_counter()
-    world = build_world(generate("orchard", seed), load_robot())
     size = 0
     with tempfile.TemporaryDirectory() as tmp:
-        recorder = EpisodeRecorder(world, Path(tmp) / "e.rrd") if record else None
-        episode = PickEpisode(world, planner, seed, recorder, max_fruits=fruits)
-        episode.run()
-        if recorder is not None:
-            recorder.close()
-            size = os.path.getsize(Path(tmp) / "e.rrd")
+        rrd = Path(tmp) / "e.rrd" if record else None
+        m = run_pick("orchard", seed, planner, fruits, rrd_path=rrd)
+        if rrd is not None:
+            size = os.path.getsize(rrd)
     wall = time.perf_counter() - t0
-    sim_t = float(episode.data.time)
-    out = episode.outcomes
+    sim_t = m["sim_time_s"]
     return {
         "seed": seed,
-        "fruit": len(out),
-        "reachable": sum(o.reachable for o in out),
-        "picked": sum(o.picked for o in out),
-        "contacts": episode.contacts.total.steps_in_contact,
+        "fruit": m["fruits_total"],
+        "reachable": m["fruits_reachable"],
+        "picked": m["fruits_picked"],
+        "contacts": m["robot_obstacle_contacts"],
         "sim_s": sim_t,
         "wall_s": wall,
         "rtf": sim_t / wall,
         "mb_per_sim_min": size / 1e6 / (sim_t / 60) if sim_t > 0 and record else 0.0,
-        "reasons": [o.reason for o in out if not o.picked],
+        "reasons": [f["reason"] for f in m["fruit"] if not f["picked"]],
     }
 
 
@@ -64,6 +56,7 @@ def main() -> None:
         f"machine: {provenance.host()['cpu']}, {provenance.host()['cores']} cores; "
         f"{', '.join(f'{k} {v}' for k, v in provenance.versions().items())}"
     )
+    process_robot()  # loaded once per process: outside every timed episode, baseline included
     base = run_one(a, args.fruits, record=False, planner=args.planner)
     print(
         f"baseline (seed {a}, no recording): wall {base['wall_s']:.1f} s, sim {base['sim_s']:.1f} s"

@@ -8,11 +8,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from robots.robot import load_robot
-from scenes.generators import generate
 from sim import provenance
-from sim.pick_episode import PickEpisode
-from sim.world import build_world
+from sim.episode_job import run_pick
 
 
 def main() -> None:
@@ -28,14 +25,12 @@ def main() -> None:
         fruit = reach = picked = replans = contacts = 0
         t0 = time.perf_counter()
         for seed in range(a, b):
-            world = build_world(generate("orchard", seed), load_robot())
-            ep = PickEpisode(world, "de-astar", seed, None, max_fruits=args.fruits, sway_m=amp)
-            out = ep.run()
-            fruit += len(out)
-            reach += sum(o.reachable for o in out)
-            picked += sum(o.picked for o in out)
-            replans += ep.replans
-            contacts += ep.contacts.total.steps_in_contact
+            m = run_pick("orchard", seed, "de-astar", args.fruits, sway_m=amp)
+            fruit += m["fruits_total"]
+            reach += m["fruits_reachable"]
+            picked += m["fruits_picked"]
+            replans += m["replans"]
+            contacts += m["robot_obstacle_contacts"]
         rate = picked / reach if reach else 0.0
         print(
             f"{amp:11.3f} {fruit:6d} {reach:10d} {picked:7d} {rate:18.1%} {replans:8d} "

@@ -43,7 +43,8 @@ def check_episode_args(planner: str, fruits: int | None, sway_m: float) -> None:
 
 
 @cache
-def _robot() -> Robot:
+def process_robot() -> Robot:
+    """The robot model of this process, loaded on first use (read-only, shared by episodes)."""
     return load_robot()
 
 
@@ -61,7 +62,7 @@ def run_pick(
     Raises InputError / SceneError for bad input (unknown scene, start pose in collision)."""
     t0 = time.perf_counter()
     scene = scene_arg if isinstance(scene_arg, Scene) else resolve_scene(scene_arg, seed)
-    world = build_world(scene, _robot())
+    world = build_world(scene, process_robot())
     check_start(world, world.new_data())
     recorder = None
     if rrd_path is not None:
