@@ -25,6 +25,7 @@ import numpy as np
 
 from planner.de_refine import DEOptions, evolve
 from planner.grid import OccupancyGrid, voxel_grid
+from planner.path import path_length
 from planner.terrain_ray import DEFAULT_MARGIN, segments_blocked
 from scenes.model import Scene
 
@@ -128,12 +129,6 @@ def sampled_free(grid: OccupancyGrid, path: np.ndarray, step: float | None = Non
     cells = grid.world_to_cell(np.vstack(parts))
     inside = grid.contains(cells)
     return bool(inside.all() and not grid.blocked[tuple(cells.T)].any())
-
-
-def path_length(path: np.ndarray) -> float:
-    """Sum of segment lengths (in the path's units)."""
-    path = np.asarray(path, dtype=float)
-    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
 
 
 def turning_angles(path: np.ndarray) -> np.ndarray:
