@@ -1,7 +1,12 @@
 """Moving AI Lab benchmark files: `.map` grids and `.scen` query lists.
 
 Format (https://movingai.com/benchmarks/formats.html): a map is "type", "height H", "width W",
-"map", then H rows of W characters; `.` and `G` are passable, every other character is blocked.
+"map", then H rows of W characters. Terrain: `.` and `G` are ground and `S` swamp, all passable
+land; `W` is water, passable between water cells but never entered from or left to land; `@`,
+`O` (out of bounds), `T` (trees) and any other character are blocked. So a search that starts on
+land never enters water, and one that starts in water stays in it: `read_map` gives the blocked
+mask for land queries (every benchmark query starts on land); for a query that may start in
+water, `read_terrain` gives the characters and `blocked_for(terrain, start)` the mask to search.
 A scenario file is "version 1" then tab-separated rows: bucket, map, width, height, start x,
 start y, goal x, goal y, optimal length. x is the column and y the row, (0, 0) top-left, so a
 cell in array order is (y, x). Optimal lengths assume 8-connected moves, diagonal sqrt(2), no
@@ -15,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-PASSABLE = ".G"
+PASSABLE = ".GS"  # land: moves between any two of these
+WATER = "W"  # moves only between two water cells
 
 
 class MovingAIFormatError(ValueError):
@@ -35,7 +41,22 @@ class Query:
 
 
 def read_map(path: str | Path) -> np.ndarray:
-    """The map as a boolean (height, width) array, True = blocked."""
+    """The map as a boolean (height, width) array, True = blocked for a search from land."""
+    return blocked_for(read_terrain(path))
+
+
+def blocked_for(terrain: np.ndarray, start: tuple[int, int] | None = None) -> np.ndarray:
+    """True = blocked for a search from `start` (array order): everything but water if `start`
+    is a water cell, else everything but land (also when `start` is None or off the map)."""
+    inside = start is not None and len(start) == terrain.ndim
+    inside = inside and all(0 <= x < n for x, n in zip(start, terrain.shape, strict=True))
+    if inside and terrain[tuple(start)] == WATER:
+        return terrain != WATER
+    return ~np.isin(terrain, list(PASSABLE))
+
+
+def read_terrain(path: str | Path) -> np.ndarray:
+    """The map's characters as a (height, width) array of 1-character strings."""
     lines = _read(path).splitlines()
     header: dict[str, str] = {}
     for number, line in enumerate(lines, start=1):
@@ -49,8 +70,7 @@ def read_map(path: str | Path) -> np.ndarray:
     height, width = int(_need(header, "height", path)), int(_need(header, "width", path))
     if len(rows) != height or any(len(r.rstrip("\r")) != width for r in rows):
         raise MovingAIFormatError(f"{path}: expected {height} rows of {width} characters")
-    grid = np.array([list(r.rstrip("\r")) for r in rows])
-    return ~np.isin(grid, list(PASSABLE))
+    return np.array([list(r.rstrip("\r")) for r in rows], dtype="<U1").reshape(height, width)
 
 
 def read_scen(path: str | Path) -> list[Query]:

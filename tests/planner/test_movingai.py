@@ -1,4 +1,5 @@
-"""Moving AI files: reading them, and the 160 arena queries solved at their optimal length."""
+"""Moving AI files: reading them, terrain classes (swamp, water), and the 160 arena queries
+solved at their optimal length."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from scipy.sparse.csgraph import dijkstra
 from test_astar import assert_valid_path, reference_graph
 
 from planner.astar import VARIANTS, GridSearcher
-from planner.movingai import MovingAIFormatError, read_map, read_scen
+from planner.movingai import MovingAIFormatError, blocked_for, read_map, read_scen, read_terrain
 
 ARENA = Path(__file__).resolve().parents[3] / "shared" / "benchmarks" / "movingai" / "arena.map"
 needs_arena = pytest.mark.skipif(not ARENA.exists(), reason=f"{ARENA} not present")
@@ -41,6 +42,73 @@ def test_arena_queries_are_solved_at_optimal_length(variant: str) -> None:
         assert r.cost == pytest.approx(row[np.ravel_multi_index(q.goal, blocked.shape)], abs=1e-6)
         assert r.cost == pytest.approx(q.optimal, rel=1e-5)  # the .scen prints ~6 digits
         assert_valid_path(blocked, 8, r, q.start, q.goal)
+
+
+# a land query from the top-left to the right has to go round through the swamp row; straight
+# across the water would be shorter, and the trees close the top
+TERRAIN = """\
+@@@@@@@@@
+@..TTT..@
+@..WWW..@
+@.TWWWT.@
+@.SSSSS.@
+@OTTTTTG@
+@@@@@@@@@
+"""
+
+
+def _terrain_map(tmp_path: Path) -> Path:
+    path = tmp_path / "t.map"
+    path.write_text(f"type octile\nheight 7\nwidth 9\nmap\n{TERRAIN}")
+    return path
+
+
+def _dijkstra(blocked: np.ndarray, start, goal) -> float:
+    costs = dijkstra(
+        reference_graph(blocked, 8), indices=np.ravel_multi_index(start, blocked.shape)
+    )
+    return float(costs[np.ravel_multi_index(goal, blocked.shape)])
+
+
+def test_terrain_classes(tmp_path: Path) -> None:
+    chars = np.array([list(r) for r in TERRAIN.splitlines()])
+    terrain = read_terrain(_terrain_map(tmp_path))
+    assert terrain.shape == (7, 9) and (terrain == chars).all()
+    blocked = read_map(_terrain_map(tmp_path))
+    assert not blocked[np.isin(chars, list(".GS"))].any()  # ground and swamp are land
+    assert blocked[np.isin(chars, list("TW@O"))].all()  # water is not entered from land
+    assert (blocked_for(terrain, (1, 1)) == blocked).all()
+    assert (blocked_for(terrain, (2, 4)) == (chars != "W")).all()  # from water: water only
+
+
+@pytest.mark.parametrize("variant", [n for n, v in VARIANTS.items() if v.optimal])
+def test_land_query_goes_through_swamp_not_water(tmp_path: Path, variant: str) -> None:
+    terrain = read_terrain(_terrain_map(tmp_path))
+    start, goal = (1, 1), (5, 7)
+    blocked = blocked_for(terrain, start)
+    r = GridSearcher(blocked, 8).search(start, goal, variant)
+    assert r.solved, r.reason
+    assert_valid_path(blocked, 8, r, start, goal)
+    cells = terrain[tuple(r.path.T)]
+    assert "S" in cells and "W" not in cells
+    assert r.cost == pytest.approx(_dijkstra(blocked, start, goal), abs=1e-9)
+    assert r.cost == pytest.approx(10.0, abs=1e-9)  # 3 down, 6 across, 1 down
+    assert _dijkstra(np.isin(terrain, list("@OT")), start, goal) < r.cost - 1  # water: shorter
+    assert not GridSearcher(blocked, 8).search(start, (2, 4), variant).solved  # a water goal
+
+
+@pytest.mark.parametrize("variant", [n for n, v in VARIANTS.items() if v.optimal])
+def test_water_query_stays_in_water(tmp_path: Path, variant: str) -> None:
+    terrain = read_terrain(_terrain_map(tmp_path))
+    start, goal = (2, 3), (3, 5)
+    blocked = blocked_for(terrain, start)
+    r = GridSearcher(blocked, 8).search(start, goal, variant)
+    assert r.solved, r.reason
+    assert_valid_path(blocked, 8, r, start, goal)
+    assert (terrain[tuple(r.path.T)] == "W").all()
+    assert r.cost == pytest.approx(_dijkstra(blocked, start, goal), abs=1e-9)
+    assert r.cost == pytest.approx(1 + np.sqrt(2), abs=1e-9)
+    assert not GridSearcher(blocked, 8).search(start, (1, 1), variant).solved  # a land goal
 
 
 def test_small_files_round_trip(tmp_path: Path) -> None:
