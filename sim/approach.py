@@ -1,23 +1,25 @@
-"""Cartesian motions near the fruit, executed by tracking a moving TCP target.
+"""Motions near the fruit (approach, pull, retreat) executed along CHECKED joint paths.
 
-Every control tick a few damped-least-squares IK iterations, warm-started from the last command,
-turn the current TCP target into joint targets, commanded with their finite-difference velocity.
-- `approach`: the cup closes in on the fruit along the approach axis; the target is the fruit's
-  CURRENT contact point pulled back by what is left of the stand-off (shrinking smoothly to
-  zero), so a swaying fruit is followed. Whenever the fruit drifts more than TRACK_TOLERANCE_M
-  from where the approach was last aimed, the aim is updated and counted as a replan.
-- `pull`: with the fruit held, the TCP backs away along the axis until the stem gives way.
-- `retreat`: the same backing away, over a set distance, with the fruit free of its stem.
+Every path here is a joint path that the planning model checked at the dense edge resolution
+before the arm moved along it: a straight TCP line solved by IK point by point
+(`planner.pick.cartesian.cartesian_line`), or a stretch of motion the arm has just executed
+(free a moment ago). The servos are commanded along the piecewise-linear joint path itself
+(the exact segments that were checked), with a smooth progress profile and the path's velocity
+as feed-forward, so what MuJoCo executes is what was checked, up to the servos' tracking error.
+
+A swaying fruit is followed by re-aiming: when the fruit has drifted more than
+TRACK_TOLERANCE_M from where the current line ends, a new line from the commanded pose to the
+fruit's current contact point is solved and checked before the arm switches to it (`retarget`);
+a line that does not pass stops the motion.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from robots.ik import IKSolver, IKTarget
 from sim.executor import Executor
 
 TRACK_TOLERANCE_M = 0.01
@@ -29,14 +31,25 @@ SETTLE_S = 0.2
 CONTACT_TOLERANCE_M = 0.012
 """The cup may seal when the TCP is this close to the contact point."""
 
+Retarget = Callable[[np.ndarray], "np.ndarray | str | None"]
+"""Given the commanded joints now: None (keep the path), a new checked path starting there, or
+a reason (str) to stop."""
+
 
 @dataclass
-class TrackResult:
-    reached: bool
-    replans: int
-    miss_m: float
+class LineResult:
+    """How a path-following motion ended; `executed` holds the commanded joint samples (one per
+    control period, the start included), so the motion can be retraced."""
+
+    completed: bool
     duration_s: float
+    progress: float
+    """Fraction of the (last) path's length reached."""
+    executed: np.ndarray
     stopped_by: str = ""
+    replans: int = 0
+    paths: list[np.ndarray] = field(default_factory=list)
+    """Every path followed (the first, then each re-aimed one)."""
 
 
 def _smoothstep(x: float) -> float:
@@ -44,89 +57,107 @@ def _smoothstep(x: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
-def _track(
+class _Arc:
+    """A piecewise-linear joint path parametrised by the fraction of its max-norm length."""
+
+    def __init__(self, path: np.ndarray) -> None:
+        self.path = np.asarray(path, dtype=float)
+        seg = np.abs(np.diff(self.path, axis=0)).max(axis=1) if len(self.path) > 1 else []
+        self.cum = np.concatenate([[0.0], np.cumsum(seg)])
+        self.length = float(self.cum[-1])
+
+    def at(self, s: float) -> np.ndarray:
+        if self.length <= 0:
+            return self.path[-1].copy()
+        d = min(max(s, 0.0), 1.0) * self.length
+        k = int(np.clip(np.searchsorted(self.cum, d, side="right") - 1, 0, len(self.path) - 2))
+        span = self.cum[k + 1] - self.cum[k]
+        w = 0.0 if span <= 0 else (d - self.cum[k]) / span
+        return (1 - w) * self.path[k] + w * self.path[k + 1]
+
+    def fraction_at_index(self, k: int) -> float:
+        return float(self.cum[k] / self.length) if self.length > 0 else 1.0
+
+
+def follow_path(
     ex: Executor,
-    ik: IKSolver,
-    target: Callable[[float], np.ndarray],
-    axis: np.ndarray,
+    path: np.ndarray,
     duration_s: float,
+    *,
+    start: float = 0.0,
+    end: float = 1.0,
     stop: Callable[[], str] | None = None,
-) -> tuple[float, str]:
-    """Follow target(progress in [0, 1]) for duration_s (+ settle); returns (time, stopped_by)."""
+    retarget: Retarget | None = None,
+    settle_s: float = SETTLE_S,
+) -> LineResult:
+    """Command the arm joints along `path` ((K, nq) robot joint waypoints; only the arm's
+    columns are used, the base is held) from fraction `start` to `end` of its length in
+    `duration_s`, smoothly from rest to rest. `stop()` is asked every physics step (a non-empty
+    reason holds the arm where it is and ends the motion); `retarget(q_cmd)` every control
+    period (see `Retarget`); a new path is followed from its start over the time left."""
     world, data = ex.world, ex.data
     arm = np.arange(world.robot.nq)[world.robot.arm_slice]
-    steps = max(1, int(round(CONTROL_PERIOD_S / world.model.opt.timestep)))
-    q_cmd = ex.q()
-    t0 = data.time
-    n_ticks = int(np.ceil((duration_s + SETTLE_S) / CONTROL_PERIOD_S))
-    for tick in range(1, n_ticks + 1):
-        progress = _smoothstep(tick * CONTROL_PERIOD_S / duration_s)
-        res = ik.solve(IKTarget(target(progress), axis=axis), q_cmd, mode="arm", n_seeds=1)
-        q_new = res.q if res.residual < 1e-2 else q_cmd
-        qd = (q_new - q_cmd) / CONTROL_PERIOD_S
-        q_cmd = q_new
-        for _ in range(steps):
-            q_des, qd_des = ex.target.copy(), np.zeros(world.robot.nq)
-            q_des[arm], qd_des[arm] = q_cmd[arm], qd[arm]
-            ex.command(q_des, qd_des)
-            ex.step()
-        reason = stop() if stop is not None else ""
-        if reason:
+    dt = world.model.opt.timestep
+    per_tick = max(1, int(round(CONTROL_PERIOD_S / dt)))
+    arc = _Arc(path)
+    paths = [arc.path]
+    t0 = float(data.time)
+    executed = [arc.at(start)[arm]]
+    replans, s0, s1, dur = 0, start, end, max(duration_s, dt)
+    t_local, k = 0.0, 0
+    q_cmd = arc.at(s0)
+    n_move = int(np.ceil(dur / dt))
+    n_total = n_move + int(round(settle_s / dt))
+    while k < n_total:
+        k += 1
+        t_local = k * dt
+        frac = _smoothstep(t_local / dur)
+        q_cmd = arc.at(s0 + (s1 - s0) * frac)
+        q_next = arc.at(s0 + (s1 - s0) * _smoothstep((t_local + dt) / dur))
+        q_des, qd_des = ex.target.copy(), np.zeros(world.robot.nq)
+        q_des[arm] = q_cmd[arm]
+        if k < n_move:
+            qd_des[arm] = (q_next[arm] - q_cmd[arm]) / dt
+        ex.command(q_des, qd_des)
+        ex.step()
+        if k % per_tick == 0:
+            executed.append(q_cmd[arm].copy())
+        why = stop() if stop is not None else ""
+        if why:
             ex.command(ex.q(), np.zeros(world.robot.nq))
-            return float(data.time - t0), reason
-    return float(data.time - t0), ""
+            executed.append(q_cmd[arm].copy())
+            done = s0 + (s1 - s0) * frac
+            return LineResult(
+                False, float(data.time) - t0, done, np.array(executed), why, replans, paths
+            )
+        if retarget is not None and k % per_tick == 0 and k < n_move:
+            new = retarget(q_cmd)
+            if isinstance(new, str):
+                ex.command(ex.q(), np.zeros(world.robot.nq))
+                executed.append(q_cmd[arm].copy())
+                done = s0 + (s1 - s0) * frac
+                return LineResult(
+                    False, float(data.time) - t0, done, np.array(executed), new, replans, paths
+                )
+            if new is not None:
+                replans += 1
+                arc = _Arc(new)
+                paths.append(arc.path)
+                left = max(dur - t_local, 4 * CONTROL_PERIOD_S)
+                dur, s0, s1, k = left, 0.0, 1.0, 0
+                n_move = int(np.ceil(dur / dt))
+                n_total = n_move + int(round(settle_s / dt))
+    executed.append(q_cmd[arm].copy())
+    return LineResult(True, float(data.time) - t0, s1, np.array(executed), "", replans, paths)
 
 
-def approach(
-    ex: Executor,
-    ik: IKSolver,
-    fruit_body: int,
-    fruit_radius: float,
-    axis: np.ndarray,
-    standoff_m: float,
-    depth_m: float,
-    on_replan: Callable[[float], None] | None = None,
-) -> TrackResult:
-    """Drive the TCP from the stand-off to contact with the (possibly moving) fruit."""
-    data = ex.data
-    aim = data.xpos[fruit_body].copy()
-    replans = 0
-
-    def target(progress: float) -> np.ndarray:
-        nonlocal aim, replans
-        centre = data.xpos[fruit_body].copy()
-        drift = float(np.linalg.norm(centre - aim))
-        if drift > TRACK_TOLERANCE_M:
-            aim = centre
-            replans += 1
-            if on_replan is not None:
-                on_replan(drift)
-        left = (1.0 - progress) * standoff_m
-        return centre - axis * (fruit_radius - depth_m + left)
-
-    duration, _ = _track(ex, ik, target, axis, standoff_m / APPROACH_SPEED_MPS)
-    contact = data.xpos[fruit_body] - axis * (fruit_radius - depth_m)
-    miss = float(np.linalg.norm(data.site_xpos[ex.world.tcp_site] - contact))
-    return TrackResult(miss <= CONTACT_TOLERANCE_M, replans, miss, duration)
+def line_duration(distance_m: float, speed_mps: float) -> float:
+    """Time for a rest-to-rest smoothstep over `distance_m` whose peak speed is 1.5x the mean:
+    the mean speed is `speed_mps`."""
+    return max(distance_m / speed_mps, 4 * CONTROL_PERIOD_S)
 
 
-def pull(
-    ex: Executor, ik: IKSolver, axis: np.ndarray, distance_m: float, stop: Callable[[], str]
-) -> TrackResult:
-    """Back the TCP away along -axis by up to distance_m; `stop()` ends it (stem gave way)."""
-    start = ex.data.site_xpos[ex.world.tcp_site].copy()
-    duration, why = _track(
-        ex, ik, lambda s: start - axis * (distance_m * s), axis, distance_m / PULL_SPEED_MPS, stop
-    )
-    moved = float(np.linalg.norm(ex.data.site_xpos[ex.world.tcp_site] - start))
-    return TrackResult(bool(why), 0, moved, duration, why)
-
-
-def retreat(ex: Executor, ik: IKSolver, axis: np.ndarray, distance_m: float) -> TrackResult:
-    """Back the TCP away along -axis by distance_m (the fruit has come off its stem)."""
-    start = ex.data.site_xpos[ex.world.tcp_site].copy()
-    duration, _ = _track(
-        ex, ik, lambda s: start - axis * (distance_m * s), axis, distance_m / RETREAT_SPEED_MPS
-    )
-    moved = float(np.linalg.norm(ex.data.site_xpos[ex.world.tcp_site] - start))
-    return TrackResult(True, 0, moved, duration)
+def contact_miss(ex: Executor, fruit_body: int, axis: np.ndarray, offset_m: float) -> float:
+    """Distance from the TCP to the fruit's current contact point (centre - axis * offset)."""
+    contact = ex.data.xpos[fruit_body] - axis * offset_m
+    return float(np.linalg.norm(ex.data.site_xpos[ex.world.tcp_site] - contact))

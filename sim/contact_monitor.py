@@ -41,6 +41,8 @@ class ContactMonitor:
         self._ignored = np.zeros(model.ngeom, dtype=bool)
         self.attempt = ContactTally()
         self.total = ContactTally()
+        self.last_hit: tuple[str, str] | None = None
+        """(robot geom, other) of an unexpected contact in the last step, None if there was none."""
 
     def allow(self, geom_ids: set[int]) -> None:
         self.allowed_geoms = set(geom_ids)
@@ -64,6 +66,7 @@ class ContactMonitor:
 
     def update(self, data: mujoco.MjData) -> None:
         """Tally this step's robot contacts (vectorised: this runs every physics step)."""
+        self.last_hit = None
         if data.ncon == 0:
             return
         con = data.contact
@@ -82,6 +85,8 @@ class ContactMonitor:
             g = int(other[k])
             name = model.geom(g).name or model.body(model.geom_bodyid[g]).name
             self.attempt.touched.add(name)
-            if self.attempt.first is None:
+            if self.last_hit is None:
                 mine = int(g1[k] if g == g2[k] else g2[k])
-                self.attempt.first = (float(data.time), model.geom(mine).name, name)
+                self.last_hit = (model.geom(mine).name, name)
+                if self.attempt.first is None:
+                    self.attempt.first = (float(data.time), *self.last_hit)

@@ -102,7 +102,8 @@ class EpisodeSpec:
 def failed(metrics: dict) -> bool:
     """An episode counts as a failure when a reachable fruit was not picked or the robot
     touched an obstacle (what `--record failures` keeps)."""
-    reach, picked = metrics["fruits_reachable"], metrics["fruits_picked"]
+    reach = metrics["fruits_reachable"] + metrics.get("fruits_not_attempted", 0)
+    picked = metrics["fruits_picked"]
     return picked < reach or metrics["robot_obstacle_contacts"] > 0
 
 

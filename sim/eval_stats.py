@@ -86,7 +86,8 @@ def summarise(rows: list[dict]) -> list[GroupSummary]:
     for (scene, planner, sway), members in sorted(groups.items()):
         ok = _ok(members)
         fruits = sum(r["fruits_total"] for r in ok)
-        reach = sum(r["fruits_reachable"] for r in ok)
+        # fruit never attempted (the robot could not move) are not known to be unreachable
+        reach = sum(r["fruits_reachable"] + r.get("fruits_not_attempted", 0) for r in ok)
         picked = sum(r["fruits_picked"] for r in ok)
         sim_s = sum(r["sim_time_s"] for r in ok)
         stages = sorted({k for r in ok for k in r if k.startswith("planning_time_s.")})

@@ -19,9 +19,17 @@ from planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailu
 from planner.timing import Trajectory, time_parametrize
 from robots import parts
 from scenes.model import Fruit
-from sim.approach import approach as track_approach
-from sim.approach import pull as track_pull
-from sim.approach import retreat as track_retreat
+from sim.approach import (
+    APPROACH_SPEED_MPS,
+    CONTACT_TOLERANCE_M,
+    PULL_SPEED_MPS,
+    RETREAT_SPEED_MPS,
+    TRACK_TOLERANCE_M,
+    LineResult,
+    contact_miss,
+    follow_path,
+    line_duration,
+)
 from sim.contact_monitor import ContactMonitor
 from sim.equality import activate_weld_here
 from sim.executor import Executor
@@ -35,6 +43,8 @@ LINE_SPEED_SCALE = 0.15
 """Cartesian approach and pull run at this fraction of the joint limits."""
 FREE_SPEED_SCALE = 0.6
 RELEASE_WAIT_S = 0.6
+BACK_OUT_SPEED_RAD_S = 0.5
+"""Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
 
 
 @dataclass
@@ -43,6 +53,8 @@ class FruitOutcome:
     picked: bool = False
     reachable: bool = False
     attempted: bool = False
+    not_attempted: bool = False
+    """Never tried because the robot could not move (not a verdict on reachability)."""
     stage: str = ""
     reason: str = ""
     contacts: int = 0
@@ -87,6 +99,11 @@ class PickEpisode:
         self.ik_failures = 0
         self.tracking_error_max = 0.0
         self.replans = 0
+        self.arm_history: list[np.ndarray] = []
+        """Commanded arm joint samples of every motion since the arm was last at home, oldest
+        first: retraced newest-first, they lead home through configurations that were free."""
+        self.contact_stops = 0
+        self.escapes = 0
 
     # -- helpers -------------------------------------------------------------------------
     def others(self) -> list[Fruit]:
@@ -108,8 +125,46 @@ class PickEpisode:
         data = self.robot.model.createData()
         return np.array([self.robot.tcp_pose(q, data).translation for q in qs])
 
-    def _run(self, traj: Trajectory, joints: np.ndarray):
-        res = self.exec.follow(traj, joints)
+    def _arm_idx(self) -> np.ndarray:
+        return np.arange(self.robot.nq)[self.robot.arm_slice]
+
+    def _at_home(self) -> bool:
+        arm = self.exec.q()[self.robot.arm_slice]
+        return bool(np.max(np.abs(arm - self.planner.home)) < 1e-2)
+
+    def _guard(self, extra=None):
+        """A stop test for one motion: the first unexpected robot contact (MuJoCo's) ends it,
+        unless the motion started in contact (an escape must be allowed to move); `extra()` may
+        give another reason to stop."""
+        armed = self.contacts.last_hit is None
+
+        def stop(*_args) -> str:
+            if armed and self.contacts.last_hit is not None:
+                mine, other = self.contacts.last_hit
+                return f"contact: {mine} touched {other}"
+            return extra() if extra is not None else ""
+
+        return stop
+
+    def _retrace(self, samples: np.ndarray) -> float:
+        """Drive the arm back along commanded samples (M, 6), newest first: every one was a
+        configuration the arm held moments ago. Returns the time it took."""
+        if len(samples) < 2:
+            return 0.0
+        path = np.tile(self.exec.target, (len(samples), 1))
+        path[:, self.robot.arm_slice] = samples[::-1]
+        span = float(np.abs(np.diff(samples, axis=0)).max(axis=1).sum())
+        res = follow_path(self.exec, path, max(span / BACK_OUT_SPEED_RAD_S, 0.2))
+        return res.duration_s
+
+    def _back_out(self, samples: np.ndarray, why: str, outcome: FruitOutcome) -> None:
+        """After an unexpected contact: the motion stopped; go back the way it came."""
+        self.contact_stops += 1
+        self._event(f"{outcome.name}: {why}; backing out along the executed path", "WARN")
+        outcome.arm_time_s += self._retrace(samples)
+
+    def _run(self, traj: Trajectory, joints: np.ndarray, stop=None):
+        res = self.exec.follow(traj, joints, stop=stop)
         self.tracking_error_max = max(self.tracking_error_max, res.tracking_error_max)
         return res
 
@@ -134,6 +189,7 @@ class PickEpisode:
         stage: str,
         payload: Payload | None = None,
     ) -> str:
+        """Plan and execute a free arm motion; on an unexpected contact stop and back out."""
         q = self.exec.q()
         plan = self.planner.arm_path(q, goal, self.others(), target, payload)
         t = float(self.data.time)
@@ -153,10 +209,21 @@ class PickEpisode:
         )
         checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
         traj = self._arm_traj(plan.waypoints, FREE_SPEED_SCALE, checker)
-        arm = np.arange(self.robot.nq)[self.robot.arm_slice]
-        res = self._run(traj, arm)
+        res = self._run(traj, self._arm_idx(), stop=self._guard())
         outcome.arm_time_s += res.duration_s
+        done = traj.positions[: int(np.searchsorted(traj.times, res.duration_s, "right")) + 1]
+        if res.stopped_by:
+            self._back_out(done, f"{stage}: {res.stopped_by}", outcome)
+            return f"{stage}: stopped, {res.stopped_by}"
+        self.arm_history.append(done)
         return ""
+
+    def _follow_line(self, path, duration, outcome, stop=None, retarget=None, **kw) -> LineResult:
+        res = follow_path(
+            self.exec, path, duration, stop=self._guard(stop), retarget=retarget, **kw
+        )
+        outcome.arm_time_s += res.duration_s
+        return res
 
     # -- one pick ------------------------------------------------------------------------
     def _drive(self, base_goal: np.ndarray, outcome: FruitOutcome) -> str:
@@ -186,8 +253,81 @@ class PickEpisode:
         if self.recorder is not None:
             pts = np.column_stack([plan.waypoints[:, :2], np.full(len(plan.waypoints), 0.05)])
             self.recorder.planned_path(float(self.data.time), "base", pts)
-        self._run(traj, np.arange(3))
+        res = self._run(traj, np.arange(3), stop=self._guard())
+        if res.stopped_by:
+            self.contact_stops += 1
+            done = traj.positions[: int(np.searchsorted(traj.times, res.duration_s, "right")) + 1]
+            self._event(f"base: {res.stopped_by}; backing out along the driven path", "WARN")
+            if len(done) > 1:
+                back = time_parametrize(done[::-1], lim.velocity[base], lim.acceleration[base])
+                self._run(back, np.arange(3))
+            return f"base: stopped, {res.stopped_by}"
         return ""
+
+    def _approach(self, fruit: Fruit, stance: Stance, out: FruitOutcome) -> str:
+        """The cup closes in on the fruit along a checked straight line from where the arm
+        is (re-aimed, and re-checked, when a swaying fruit drifts)."""
+        fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
+        axis, offset = stance.axis, fruit.radius - CONTACT_DEPTH_M
+        q0 = self.exec.q()
+        aim = self.data.xpos[fruit_body] - axis * offset
+        line, why = self.planner.checked_line(q0, aim, axis, self.others(), fruit)
+        if line is None:
+            return f"approach from the reached pre-grasp: {why}"
+        if self.recorder is not None:
+            self.recorder.planned_path(float(self.data.time), "approach", self._tcp_points(line))
+        speed = APPROACH_SPEED_MPS
+
+        def retarget(q_cmd: np.ndarray):
+            nonlocal aim
+            now = self.data.xpos[fruit_body] - axis * offset
+            drift = float(np.linalg.norm(now - aim))
+            if drift <= TRACK_TOLERANCE_M:
+                return None
+            new, why = self.planner.checked_line(q_cmd, now, axis, self.others(), fruit)
+            if new is None:
+                return f"re-aimed approach line: {why}"
+            aim = now
+            self._event(f"{fruit.name}: target moved {drift * 100:.1f} cm, re-aim")
+            return new
+
+        distance = float(
+            np.linalg.norm(self._tcp_points(line[-1:])[0] - self._tcp_points(line[:1])[0])
+        )
+        res = self._follow_line(
+            line,
+            line_duration(distance, speed),
+            out,
+            retarget=retarget if self.sway.active else None,
+        )
+        self.replans += res.replans
+        out.replans = res.replans
+        if res.stopped_by.startswith("contact"):
+            self._back_out(res.executed, f"approach: {res.stopped_by}", out)
+            return f"approach: stopped, {res.stopped_by}"
+        self.arm_history.append(res.executed)
+        if res.stopped_by:
+            return f"approach: {res.stopped_by}"
+        miss = contact_miss(self.exec, fruit_body, axis, offset)
+        if miss > CONTACT_TOLERANCE_M:
+            return f"cup missed the fruit by {miss * 100:.1f} cm"
+        return ""
+
+    def _pull_line(self, fruit: Fruit, stance: Stance) -> np.ndarray:
+        """The checked line the cup backs out along (pull, then retreat): straight back along
+        the axis; if that line does not pass, the approach the arm just executed, reversed."""
+        q = self.exec.q()
+        tcp = self.data.site_xpos[self.world.tcp_site].copy()
+        back = max(PULL_DISTANCE_M, STANDOFF_M)
+        line, _ = self.planner.checked_line(
+            q, tcp - stance.axis * back, stance.axis, self.others(), fruit
+        )
+        if line is not None:
+            return line
+        came = self.arm_history[-1][::-1]
+        path = np.tile(self.exec.target, (len(came), 1))
+        path[:, self.robot.arm_slice] = came
+        return path
 
     def pick(self, fruit: Fruit) -> FruitOutcome:
         out = FruitOutcome(fruit.name, detach_force_n=fruit.detach_force_n)
@@ -210,7 +350,7 @@ class PickEpisode:
             (
                 "pregrasp",
                 lambda: self._move_arm(
-                    stance.q_pregrasp[self.robot.arm_slice], out, fruit, "pregrasp"
+                    stance.q_pregrasp[self.robot.arm_slice], out, None, "pregrasp"
                 ),
             ),
         )
@@ -221,40 +361,31 @@ class PickEpisode:
                 return self._fail(out, reason)
         out.stage = "approach"
         self.contacts.allow({fruit_geom})
-        if self.recorder is not None:
-            pts = self._tcp_points(stance.approach)
-            self.recorder.planned_path(float(self.data.time), "approach", pts)
-        fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
-        approach = track_approach(
-            self.exec,
-            self.planner.ik,
-            fruit_body,
-            fruit.radius,
-            stance.axis,
-            STANDOFF_M,
-            CONTACT_DEPTH_M,
-            on_replan=lambda d: self._event(f"{fruit.name}: target moved {d * 100:.1f} cm, re-aim"),
-        )
-        self.replans += approach.replans
-        out.replans = approach.replans
-        out.arm_time_s += approach.duration_s
-        if not approach.reached:
-            return self._fail(out, f"cup missed the fruit by {approach.miss_m * 100:.1f} cm")
+        reason = self._approach(fruit, stance, out)
+        if reason:
+            return self._fail(out, reason)
         activate_weld_here(
             self.world.model, self.data, self.world.model.equality(f"suction/{fruit.name}").id
         )
         self._event(f"{fruit.name}: suction on")
         out.stage = "pull"
         self.stems.watch(fruit)
-        pulled = track_pull(
-            self.exec,
-            self.planner.ik,
-            stance.axis,
-            PULL_DISTANCE_M,
+        line = self._pull_line(fruit, stance)
+        length = float(np.linalg.norm(np.diff(self._tcp_points(line[[0, -1]]), axis=0)))
+        pull_end = min(1.0, PULL_DISTANCE_M / max(length, 1e-9))
+        pulled = self._follow_line(
+            line,
+            line_duration(PULL_DISTANCE_M, PULL_SPEED_MPS),
+            out,
+            end=pull_end,
             stop=lambda: "detached" if self.stems.detached_at else "",
         )
-        out.arm_time_s += pulled.duration_s
         out.peak_stem_force_n = self.stems.peak_force_n
+        if pulled.stopped_by.startswith("contact"):
+            self._release(fruit)
+            self._back_out(pulled.executed, f"pull: {pulled.stopped_by}", out)
+            return self._fail(out, f"pull: stopped, {pulled.stopped_by}")
+        self.arm_history.append(pulled.executed)
         if self.stems.detached_at is None:
             self._release(fruit)
             return self._fail(
@@ -266,7 +397,9 @@ class PickEpisode:
         self.held = fruit.name
         payload = self._payload(fruit)
         out.stage = "retreat"
-        out.arm_time_s += self._retreat(fruit, stance, pulled.miss_m, payload)
+        reason = self._retreat(fruit, line, pulled.progress, length, payload, out)
+        if reason:
+            return self._fail(out, reason)
         out.stage = "drop"
         drop = self.planner.drop_configuration(
             self.exec.q(), self.others(), fruit, self.rng, payload
@@ -289,6 +422,8 @@ class PickEpisode:
         self.contacts.allow(set())
         out.stage = "home"
         reason = self._move_arm(self.planner.home, out, None, "home")
+        if not reason:
+            self.arm_history.clear()
         tally = self.contacts.new_attempt()
         out.contacts, out.max_penetration_m = tally.steps_in_contact, tally.max_penetration_m
         out.touched = sorted(tally.touched)
@@ -307,34 +442,56 @@ class PickEpisode:
         self._event(f"{fruit.name}: picked in {out.cycle_time_s:.1f} s")
         return out
 
-    def recover(self, fruit: Fruit) -> bool:
-        """After a failed pick: suction off, arm back home. False when the arm cannot get home
-        (the episode then stops: driving with the arm out is not safe)."""
-        if self.held == fruit.name:
+    def _retreat(
+        self,
+        fruit: Fruit,
+        line: np.ndarray,
+        progress: float,
+        length_m: float,
+        payload: Payload,
+        out: FruitOutcome,
+    ) -> str:
+        """When the fruit in the cup is too close to the tree for the drop motion to start
+        (it came off its stem next to branches and leaves), go on backing out along the checked
+        pull line to the pre-grasp distance."""
+        q = self.exec.q()
+        checker = self.planner.arm_checker(q, self.others(), None, payload=payload)
+        end = min(1.0, (STANDOFF_M + CONTACT_DEPTH_M) / max(length_m, 1e-9))
+        if end <= progress or checker.valid(q[self.robot.arm_slice][None])[0]:
+            return ""
+        back = (end - progress) * length_m
+        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the pull line")
+        res = self._follow_line(
+            line, line_duration(back, RETREAT_SPEED_MPS), out, start=progress, end=end
+        )
+        if res.stopped_by:
+            self._back_out(res.executed, f"retreat: {res.stopped_by}", out)
+            return f"retreat: stopped, {res.stopped_by}"
+        self.arm_history.append(res.executed)
+        return ""
+
+    def recover(self, fruit: Fruit | None) -> str:
+        """Bring the arm home after a failed pick (suction off first). A start the planner
+        finds in collision is a state to escape, not an error: the executed motions since the
+        arm was last home are retraced newest-first, planning home after each. Returns "" when
+        the arm is home, else why not (the robot then cannot drive safely)."""
+        if fruit is not None and self.held == fruit.name:
             self._release(fruit)
             self.exec.hold(RELEASE_WAIT_S)  # let a dropped fruit fall before it is an obstacle
-        arm = self.exec.q()[self.robot.arm_slice]
-        if np.max(np.abs(arm - self.planner.home)) < 1e-2:
-            return True
-        scratch = FruitOutcome(fruit.name)
-        reason = self._move_arm(self.planner.home, scratch, None, "recover")
-        if reason:
-            self._event(f"cannot bring the arm home: {reason}", "ERROR")
-            return False
-        return True
-
-    def _retreat(self, fruit: Fruit, stance: Stance, pulled_m: float, payload: Payload) -> float:
-        """When the fruit in the cup is too close to the tree for the drop motion to start
-        (it came off its stem next to branches and leaves), back out along the approach line,
-        which was checked free, to the pre-grasp distance. Returns the time it took."""
-        q = self.exec.q()
-        arm = q[self.robot.arm_slice]
-        checker = self.planner.arm_checker(q, self.others(), None, payload=payload)
-        back = STANDOFF_M + CONTACT_DEPTH_M - pulled_m
-        if back <= 0 or checker.valid(arm[None])[0]:
-            return 0.0
-        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the approach line")
-        return track_retreat(self.exec, self.planner.ik, stance.axis, back).duration_s
+        scratch = FruitOutcome(fruit.name if fruit is not None else "recover")
+        reason = ""
+        while not self._at_home():
+            reason = self._move_arm(self.planner.home, scratch, None, "recover")
+            if not reason:
+                break
+            if not self.arm_history:
+                self._event(f"cannot bring the arm home: {reason}", "ERROR")
+                return reason
+            self.escapes += 1
+            self._event(f"recover: {reason}; retracing the last executed motion", "WARN")
+            self._retrace(self.arm_history.pop())
+        self.arm_history.clear()
+        return ""
 
     def _release(self, fruit: Fruit) -> None:
         self.held = None
@@ -367,6 +524,8 @@ class PickEpisode:
         return min(remaining, key=lambda f: float(np.hypot(f.pos[0] - xy[0], f.pos[1] - xy[1])))
 
     def run(self) -> list[FruitOutcome]:
+        """Every fruit is tried in turn; no failure ends the episode. A fruit is recorded as
+        `not_attempted` (never as unreachable) only when the arm cannot get home first."""
         remaining = [f for f in self.world.scene.fruit if f.ripe]
         if self.max_fruits is not None:
             remaining = sorted(remaining, key=lambda f: f.name)[: self.max_fruits]
@@ -377,14 +536,17 @@ class PickEpisode:
         while remaining:
             fruit = self.next_fruit(remaining)
             remaining.remove(fruit)
+            stuck = self.recover(None) if not self._at_home() else ""
+            if stuck:
+                reason = f"not attempted: the arm could not get home ({stuck})"
+                self.outcomes.append(
+                    FruitOutcome(fruit.name, not_attempted=True, stage="start", reason=reason)
+                )
+                continue
             outcome = self.pick(fruit)
             self.outcomes.append(outcome)
-            if not outcome.picked and outcome.attempted and not self.recover(fruit):
-                for f in remaining:
-                    self.outcomes.append(
-                        FruitOutcome(f.name, stage="stance", reason="not tried: arm stuck")
-                    )
-                break
+            if not outcome.picked and outcome.attempted:
+                self.recover(fruit)
         self.contacts.new_attempt()
         self._event("episode end")
         return self.outcomes

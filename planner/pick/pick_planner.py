@@ -16,17 +16,25 @@ import numpy as np
 from planner.grid_result import Budget
 from planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
 from planner.pick.base_path import BasePlanner
+from planner.pick.cartesian import cartesian_line
 from planner.pick.stance import Stance, StanceFailure, find_stance
 from planner.problem import PlanProblem, PlanResult
 from planner.registry import make_planner
 from planner.sphere_checker import SphereChecker
+from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from robots import parts
 from robots.ik import IKSolver, IKTarget
 from robots.robot import HOME_ARM_Q, Robot
 from robots.sphere_model import load_sphere_model
 from scenes.model import Fruit, Primitive, Scene
 
-ARM_PLAN_SECONDS = 2.0
+ARM_PLAN_EXPANSIONS = 5000
+"""The arm planner's budget in lattice expansions: the outcome of a query depends on the work
+done, never on how busy the machine is."""
+ARM_PLAN_SAFETY_S = 60.0
+"""A wall-clock cap far above normal use (a query takes milliseconds to a second): only a safety
+net. When it fires the query counts in `safety_net_hits`, since its outcome then depends on
+the machine."""
 OBSTACLE_MARGIN_M = 0.015
 """Obstacles are inflated by this much for planning. The spheres contain the link meshes, but
 MuJoCo collides each mesh's convex hull, which bulges past the mesh where it is concave; the
@@ -118,6 +126,8 @@ class PickPlanner:
             for b in scene.bins
         ]
         self._queries = 0
+        self.safety_net_hits = 0
+        """Arm queries stopped by ARM_PLAN_SAFETY_S rather than by their work budget."""
         self._base_plans: dict[tuple[float, ...], PlanResult] = {}
         """Base plans made while choosing the last stance, by goal (reused to drive there)."""
 
@@ -185,9 +195,11 @@ class PickPlanner:
             return "" if plan.solved else plan.reason
 
         def arm_check(stance_q: np.ndarray) -> str:
+            # The target fruit is an obstacle here: the arm moves to the pre-grasp with the
+            # target in the way (only the approach from there may touch it).
             arm = stance_q[self.robot.arm_slice]
-            ok = self.arm_checker(stance_q, hanging, fruit).valid(arm[None])[0]
-            return "" if ok else "arm touches the base or its bin"
+            ok = self.arm_checker(stance_q, hanging, None).valid(arm[None])[0]
+            return "" if ok else "arm touches the base, its bin or the target fruit"
 
         self._base_plans = {}
         out = find_stance(
@@ -237,12 +249,38 @@ class PickPlanner:
             checker=checker,
             start=q[self.robot.arm_slice],
             goals=np.asarray(arm_goal, dtype=float),
-            budget=Budget(max_seconds=ARM_PLAN_SECONDS),
+            budget=Budget(max_expansions=ARM_PLAN_EXPANSIONS, max_seconds=ARM_PLAN_SAFETY_S),
             seed=self.seed * 1000 + self._queries,
         )
         out = self.arm_planner.plan(problem)
-        self.timer.add("arm", time.perf_counter() - t0)
+        elapsed = time.perf_counter() - t0
+        if elapsed >= ARM_PLAN_SAFETY_S:
+            self.safety_net_hits += 1
+        self.timer.add("arm", elapsed)
         return out
+
+    def checked_line(
+        self,
+        q: np.ndarray,
+        p_end: np.ndarray,
+        axis: np.ndarray,
+        hanging: list[Fruit],
+        target: Fruit | None,
+        payload: Payload | None = None,
+    ) -> tuple[np.ndarray | None, str]:
+        """A straight TCP line from q's TCP to `p_end` (tool axis held at `axis`) as joint
+        waypoints (K, nq), base held at q's, checked with the arm checker at the dense edge
+        resolution: (path, "") or (None, why)."""
+        t0 = time.perf_counter()
+        line, why = cartesian_line(self.ik, q, np.asarray(p_end, dtype=float), axis)
+        if line is not None:
+            arm = self.robot.arm_slice
+            checker = self.arm_checker(q, hanging, target, payload=payload)
+            ok = checker.edges_valid(line[:-1, arm], line[1:, arm], DEFAULT_EDGE_RESOLUTION_RAD)
+            if not np.all(ok):
+                line, why = None, f"line in collision at {int(np.argmin(ok)) + 1}/{len(ok)}"
+        self.timer.add("line", time.perf_counter() - t0)
+        return line, why
 
     def drop_configuration(
         self,
