@@ -13,6 +13,7 @@ lambda = DAMPING * |e|^2 + MIN_DAMPING, which behaves like Gauss-Newton near a s
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,9 @@ from robots.robot import Robot
 DAMPING = 1e-2
 MIN_DAMPING = 1e-9
 MAX_STEP_RAD = 0.4
+STALL_RATIO = 1e-3
+STALL_ITERS = 12
+"""A descent whose error has not dropped by STALL_RATIO in STALL_ITERS iterations has stalled."""
 SEED_RANGE_RAD = np.pi
 """Random seeds draw arm joints from +-this range (inside the URDF's wider limits)."""
 
@@ -76,6 +80,25 @@ def _validate(robot: Robot, target: IKTarget, q_seed: np.ndarray) -> str:
     return ""
 
 
+@dataclass(frozen=True)
+class _Goal:
+    """A target as float arrays, normalised once per solve (not once per iteration)."""
+
+    position: np.ndarray
+    axis: tuple[float, float, float] | None
+    rotation: np.ndarray | None
+
+    @staticmethod
+    def of(target: IKTarget) -> _Goal:
+        rotation = None if target.rotation is None else np.asarray(target.rotation, dtype=float)
+        axis = None
+        if rotation is None and target.axis is not None:
+            a = np.asarray(target.axis, dtype=float)
+            a = a / np.linalg.norm(a)
+            axis = (float(a[0]), float(a[1]), float(a[2]))
+        return _Goal(np.asarray(target.position, dtype=float), axis, rotation)
+
+
 class IKSolver:
     """Reusable solver (holds Pinocchio data) for one robot."""
 
@@ -87,51 +110,75 @@ class IKSolver:
 
     def _error(self, q: np.ndarray, target: IKTarget) -> tuple[np.ndarray, np.ndarray, float]:
         """Task error e, task Jacobian J (world-aligned at the TCP) and angle error."""
+        return self._task(q, _Goal.of(target))
+
+    def _task(self, q: np.ndarray, goal: _Goal) -> tuple[np.ndarray, np.ndarray, float]:
         model, data, fid = self.robot.model, self.data, self.robot.tcp_frame_id
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         pose = data.oMf[fid]
         jac = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        e_pos = np.asarray(target.position, dtype=float) - pose.translation
-        if target.rotation is not None:
-            e_rot = pose.rotation @ pin.log3(pose.rotation.T @ np.asarray(target.rotation))
-            angle = float(np.linalg.norm(e_rot))
+        rot = pose.rotation
+        e_pos = goal.position - pose.translation
+        if goal.rotation is not None:
+            e_rot = rot @ pin.log3(rot.T @ goal.rotation)
+            angle = math.sqrt(float(e_rot @ e_rot))
             return np.concatenate([e_pos, e_rot]), jac, angle
-        if target.axis is None:
+        if goal.axis is None:
             return e_pos, jac[:3], 0.0
-        a_des = np.asarray(target.axis, dtype=float) / np.linalg.norm(target.axis)
-        a_cur = pose.rotation[:, 2]
-        cross = np.cross(a_cur, a_des)
-        angle = float(np.arctan2(np.linalg.norm(cross), a_cur @ a_des))
-        n = np.linalg.norm(cross)
+        d = goal.axis
+        a0, a1, a2 = float(rot[0, 2]), float(rot[1, 2]), float(rot[2, 2])
+        c0, c1, c2 = a1 * d[2] - a2 * d[1], a2 * d[0] - a0 * d[2], a0 * d[1] - a1 * d[0]
+        n = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        dot = a0 * d[0] + a1 * d[1] + a2 * d[2]
+        angle = math.atan2(n, dot)
         if n > 1e-12:
-            e_rot = cross / n * angle
-        elif a_cur @ a_des < 0:  # opposite: rotate about any axis orthogonal to a_cur
-            e_rot = pose.rotation[:, 0] * np.pi
+            k = angle / n
+            e_rot = (c0 * k, c1 * k, c2 * k)
+        elif dot < 0:  # opposite: rotate about any axis orthogonal to a_cur
+            e_rot = tuple(rot[:, 0] * np.pi)
         else:
-            e_rot = np.zeros(3)
+            e_rot = (0.0, 0.0, 0.0)
         # Rotation about the current axis does not change the approach: project it out.
-        proj = np.eye(3) - np.outer(a_cur, a_cur)
-        return np.concatenate([e_pos, e_rot]), np.vstack([jac[:3], proj @ jac[3:]]), angle
+        a = rot[:, 2]
+        ang = jac[3:]
+        task = np.empty((6, jac.shape[1]))
+        task[:3] = jac[:3]
+        task[3:] = ang - np.outer(a, a @ ang)
+        return np.array([*e_pos, *e_rot]), task, angle
 
-    def _descend(self, q: np.ndarray, target: IKTarget, active: np.ndarray):
-        lim = self.robot.limits
+    def _descend(self, q: np.ndarray, target: IKTarget | _Goal, active: np.ndarray):
+        """Damped least squares from q. Stops at convergence, after max_iters, or once the
+        error has not improved by STALL_RATIO for STALL_ITERS iterations (a local minimum:
+        going on would not converge, and failed solves dominate the stance search's cost)."""
+        goal = target if isinstance(target, _Goal) else _Goal.of(target)
+        lo, hi = self.robot.limits.lower, self.robot.limits.upper
+        eye = None
+        best, stalled = math.inf, 0
         for it in range(1, self.max_iters + 1):
-            e, jac, angle = self._error(q, target)
-            err = float(np.linalg.norm(e))
+            e, jac, angle = self._task(q, goal)
+            err = math.sqrt(float(e @ e))
             if err < self.tol:
                 return q, err, angle, it
+            if err < best * (1.0 - STALL_RATIO):
+                best, stalled = err, 0
+            else:
+                stalled += 1
+                if stalled >= STALL_ITERS:
+                    return q, err, angle, it
             ja = jac[:, active]
+            if eye is None:
+                eye = np.eye(ja.shape[0])
             lam = DAMPING * err * err + MIN_DAMPING
-            dq = ja.T @ np.linalg.solve(ja @ ja.T + lam * np.eye(ja.shape[0]), e)
-            step = np.max(np.abs(dq))
+            dq = ja.T @ np.linalg.solve(ja @ ja.T + lam * eye, e)
+            step = float(np.max(np.abs(dq)))
             if step > MAX_STEP_RAD:
                 dq *= MAX_STEP_RAD / step
             q = q.copy()
             q[active] += dq
-            q = np.clip(q, lim.lower, lim.upper)
-        e, _, angle = self._error(q, target)
-        return q, float(np.linalg.norm(e)), angle, self.max_iters
+            np.clip(q, lo, hi, out=q)
+        e, _, angle = self._task(q, goal)
+        return q, math.sqrt(float(e @ e)), angle, self.max_iters
 
     def solve(
         self,
@@ -157,6 +204,7 @@ class IKSolver:
         if mode == "arm":
             active = active[self.robot.arm_slice]
         rng = rng if rng is not None else np.random.default_rng(0)
+        goal = _Goal.of(target)
         best: tuple[np.ndarray, float, float, int] | None = None
         total_iters = 0
         for k in range(n_seeds):
@@ -165,7 +213,7 @@ class IKSolver:
                 q0 = q0.copy()
                 arm = self.robot.arm_slice
                 q0[arm] = rng.uniform(-SEED_RANGE_RAD, SEED_RANGE_RAD, size=q0[arm].shape)
-            q, err, angle, iters = self._descend(q0, target, active)
+            q, err, angle, iters = self._descend(q0, goal, active)
             total_iters += iters
             if best is None or err < best[1]:
                 best = (q, err, angle, iters)

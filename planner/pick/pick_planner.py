@@ -126,6 +126,7 @@ class PickPlanner:
             for b in scene.bins
         ]
         self._queries = 0
+        self._chassis: SphereChecker | None = None
         self.safety_net_hits = 0
         """Arm queries stopped by ARM_PLAN_SAFETY_S rather than by their work budget."""
         self._base_plans: dict[tuple[float, ...], PlanResult] = {}
@@ -165,6 +166,18 @@ class PickPlanner:
             self.robot, self._spheres_with(payload), world, active_joints=arm, base_q=q
         )
 
+    def chassis_clear(self, q: np.ndarray) -> bool:
+        """The arm at q clear of the chassis and bin (and of itself): `arm_checker`'s test
+        against the robot's own boxes, made in the base frame with one checker built once
+        (building a checker per base pose cost 10-20 ms, most of the stance search's time)."""
+        if self._chassis is None:
+            arm = np.arange(self.robot.nq)[self.robot.arm_slice]
+            origin = np.zeros(self.robot.nq)
+            self._chassis = SphereChecker.from_robot(
+                self.robot, self._arm_spheres, chassis_primitives(origin), arm, origin
+            )
+        return bool(self._chassis.valid(np.asarray(q)[self.robot.arm_slice][None])[0])
+
     def _spheres_with(self, payload: Payload | None) -> dict:
         """The arm's spheres, plus the payload on the tool. The obstacles are inflated by
         OBSTACLE_MARGIN_M; the payload sphere is sized so that its clearance from them is
@@ -197,9 +210,11 @@ class PickPlanner:
         def arm_check(stance_q: np.ndarray) -> str:
             # The target fruit is an obstacle here: the arm moves to the pre-grasp with the
             # target in the way (only the approach from there may touch it).
-            arm = stance_q[self.robot.arm_slice]
-            ok = self.arm_checker(stance_q, hanging, None).valid(arm[None])[0]
-            return "" if ok else "arm touches the base, its bin or the target fruit"
+            if not self.chassis_clear(stance_q):
+                return "arm touches the base or its bin"
+            if not drive_checker.valid(stance_q[None])[0]:
+                return "arm touches the target fruit"
+            return ""
 
         self._base_plans = {}
         out = find_stance(
