@@ -75,6 +75,8 @@ DROP_WIDE_SEEDS = 16
 
 
 CHASSIS_MARGIN_M = 0.01
+CHECKER_CACHE = 8
+"""Checkers kept for reuse (least recently used dropped first)."""
 
 
 def chassis_primitives(q: np.ndarray) -> list[Primitive]:
@@ -127,6 +129,7 @@ class PickPlanner:
         ]
         self._queries = 0
         self._chassis: SphereChecker | None = None
+        self._checkers: dict[tuple, object] = {}
         self.safety_net_hits = 0
         """Arm queries stopped by ARM_PLAN_SAFETY_S rather than by their work budget."""
         self._base_plans: dict[tuple[float, ...], PlanResult] = {}
@@ -137,9 +140,29 @@ class PickPlanner:
         world = [*self.scene.primitives, *self._bins, *others]
         return [inflated(p, OBSTACLE_MARGIN_M) for p in world]
 
+    def _cached(self, key: tuple, build):
+        """Checkers are pure functions of their world; the same world asked again (the same
+        fruit where they were, the same base pose) reuses the one built (10-100 ms each)."""
+        hit = self._checkers.pop(key, None)
+        if hit is None:
+            hit = build()
+        self._checkers[key] = hit
+        while len(self._checkers) > CHECKER_CACHE:
+            self._checkers.pop(next(iter(self._checkers)))
+        return hit
+
+    @staticmethod
+    def _world_key(hanging: list[Fruit], target: Fruit | None) -> tuple:
+        skip = None if target is None else target.name
+        return tuple((f.name, f.pos, f.radius) for f in hanging if f.name != skip)
+
     def whole_body_checker(self, hanging: list[Fruit], target: Fruit | None) -> WholeBodyChecker:
         """All nine joints: arm spheres vs world and each other, chassis as a box vs the floor.
         (Arm vs chassis needs the arm to move relative to the base: `arm_checker` checks it.)"""
+        key = ("whole", self._world_key(hanging, target))
+        return self._cached(key, lambda: self._whole_body_checker(hanging, target))
+
+    def _whole_body_checker(self, hanging: list[Fruit], target: Fruit | None):
         world = self._obstacles(hanging, target)
         return WholeBodyChecker(
             SphereChecker.from_robot(self.robot, self._arm_spheres, world),
@@ -160,11 +183,18 @@ class PickPlanner:
         against the chassis and bin as the exact boxes they are, placed at the base pose.
         A `payload` (the fruit in the cup) moves with the tool and must stay clear too: the
         fruit drags the wrist along if it catches a branch."""
+        base = tuple(float(x) for x in np.asarray(q)[self.robot.base_slice])
+        key = ("arm", base, self._world_key(hanging, target), tuple(extra), payload)
         arm = np.arange(self.robot.nq)[self.robot.arm_slice]
-        world = [*self._obstacles(hanging, target), *chassis_primitives(q), *extra]
-        return SphereChecker.from_robot(
-            self.robot, self._spheres_with(payload), world, active_joints=arm, base_q=q
-        )
+        full = np.asarray(q, dtype=float).copy()
+
+        def build() -> SphereChecker:
+            world = [*self._obstacles(hanging, target), *chassis_primitives(full), *extra]
+            return SphereChecker.from_robot(
+                self.robot, self._spheres_with(payload), world, active_joints=arm, base_q=full
+            )
+
+        return self._cached(key, build)
 
     def chassis_clear(self, q: np.ndarray) -> bool:
         """The arm at q clear of the chassis and bin (and of itself): `arm_checker`'s test
