@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -55,23 +56,33 @@ def quat_to_matrix(quat: Sequence[float]) -> np.ndarray:
     return unit_quat_to_matrix(q / norm)
 
 
+@lru_cache(maxsize=1 << 16)
+def _packed(p: Primitive) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """One primitive's (kind, position, rotation, sizes), validated; memoised (primitives are
+    frozen): the pick planner packs the same scene obstacles for every checker it builds."""
+    if p.shape not in KIND_CODES:
+        raise ValueError(f"obstacle {p.name!r}: unknown shape {p.shape!r}")
+    size = np.asarray(p.size, dtype=float)
+    if size.shape != (SHAPES[p.shape],) or not np.all(np.isfinite(size)) or np.any(size < 0):
+        raise ValueError(f"obstacle {p.name!r}: {p.shape} needs {SHAPES[p.shape]} sizes >= 0")
+    pos = np.asarray(p.pos, dtype=float)
+    if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+        raise ValueError(f"obstacle {p.name!r}: position must be 3 finite numbers")
+    padded = np.zeros(3)
+    padded[: len(size)] = size
+    return KIND_CODES[p.shape], pos, quat_to_matrix(p.quat), padded
+
+
 def environment_from_primitives(primitives: Sequence[Primitive]) -> Environment:
     """Pack primitives; raises ValueError naming the first malformed one."""
     n = len(primitives)
     kinds, positions = np.zeros(n, np.int64), np.zeros((n, 3))
     rotations, sizes = np.zeros((n, 3, 3)), np.zeros((n, 3))
     for i, p in enumerate(primitives):
-        if p.shape not in KIND_CODES:
-            raise ValueError(f"obstacle {p.name!r}: unknown shape {p.shape!r}")
-        size = np.asarray(p.size, dtype=float)
-        if size.shape != (SHAPES[p.shape],) or not np.all(np.isfinite(size)) or np.any(size < 0):
-            raise ValueError(f"obstacle {p.name!r}: {p.shape} needs {SHAPES[p.shape]} sizes >= 0")
-        pos = np.asarray(p.pos, dtype=float)
-        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
-            raise ValueError(f"obstacle {p.name!r}: position must be 3 finite numbers")
-        kinds[i], positions[i] = KIND_CODES[p.shape], pos
-        rotations[i] = quat_to_matrix(p.quat)
-        sizes[i, : len(size)] = size
+        try:
+            kinds[i], positions[i], rotations[i], sizes[i] = _packed(p)
+        except TypeError:  # unhashable fields (e.g. lists from hand-made primitives)
+            kinds[i], positions[i], rotations[i], sizes[i] = _packed.__wrapped__(p)
     reaches = np.where(kinds == BOX, np.linalg.norm(sizes, axis=1), sizes[:, 0])
     reaches = np.where(kinds == CAPSULE, sizes[:, 0] + sizes[:, 1], reaches)
     reaches = np.where(kinds == CYLINDER, np.hypot(sizes[:, 0], sizes[:, 1]), reaches)
