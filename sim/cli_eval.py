@@ -19,7 +19,7 @@ from pathlib import Path
 from sim import provenance
 from sim.episode_job import RECORD_MODES, EpisodeSpec, check_episode_args
 from sim.errors import InputError
-from sim.eval_backends import BACKENDS, run_specs
+from sim.eval_backends import BACKENDS, open_backend, run_specs
 from sim.eval_store import ResultStore, atomic_write, result_row, sort_key
 from sim.recording import DEFAULT_RATE_HZ
 from sim.scene_source import resolve_scene
@@ -145,6 +145,13 @@ def finish(store: ResultStore, rows: list[dict], settings: dict) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     seeds = _check(args)
     settings = settings_of(args)
+    # The backend first (Ray joined or started), then the output folder: an --address where no
+    # cluster answers is one line, exit 2, and nothing written.
+    with open_backend(args.backend, args.workers, args.address):
+        return _run(args, seeds, settings)
+
+
+def _run(args: argparse.Namespace, seeds: range, settings: dict) -> int:
     store = ResultStore(args.out)
     results = store.open(settings, args.resume)
     specs = _specs(args, seeds, args.out)
