@@ -17,6 +17,7 @@ from planner.path import path_length
 from planner.pick.pick_planner import Payload, PickPlanner
 from planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
 from planner.timing import Trajectory, time_parametrize
+from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from robots import parts
 from scenes.model import Fruit
 from sim.approach import (
@@ -147,8 +148,9 @@ class PickEpisode:
         return stop
 
     def _retrace(self, samples: np.ndarray) -> float:
-        """Drive the arm back along commanded samples (M, 6), newest first: every one was a
-        configuration the arm held moments ago. Returns the time it took."""
+        """Drive the arm back along commanded samples (M, 6), given in the order they were
+        executed and driven in reverse: every one is a configuration the arm held moments ago.
+        Returns the time it took."""
         if len(samples) < 2:
             return 0.0
         path = np.tile(self.exec.target, (len(samples), 1))
@@ -189,9 +191,13 @@ class PickEpisode:
         stage: str,
         payload: Payload | None = None,
     ) -> str:
-        """Plan and execute a free arm motion; on an unexpected contact stop and back out."""
+        """Plan and execute a free arm motion; on an unexpected contact stop and back out.
+        A start the planner finds in collision is escaped first (`_escape`)."""
         q = self.exec.q()
         plan = self.planner.arm_path(q, goal, self.others(), target, payload)
+        if "start is in collision" in plan.reason and self._escape(target, payload, outcome):
+            q = self.exec.q()
+            plan = self.planner.arm_path(q, goal, self.others(), target, payload)
         t = float(self.data.time)
         if self.recorder is not None:
             self.recorder.scalar(t, f"plots/planning_s/{stage}", plan.stats.total_seconds)
@@ -217,6 +223,30 @@ class PickEpisode:
             return f"{stage}: stopped, {res.stopped_by}"
         self.arm_history.append(done)
         return ""
+
+    def _escape(self, target: Fruit | None, payload: Payload | None, out: FruitOutcome) -> bool:
+        """The arm is where the planning model (margins included) calls it in collision, e.g.
+        with a fruit in the cup next to a branch: retrace the executed motions, newest first,
+        to the nearest commanded configuration the model finds free. Returns whether one was
+        reached (the retraced samples leave the history)."""
+        q = self.exec.q()
+        checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
+        trail = []
+        for k in range(len(self.arm_history) - 1, -1, -1):
+            samples = self.arm_history[k]
+            ok = checker.valid(samples)
+            free = np.flatnonzero(ok)
+            if len(free):
+                j = int(free[-1])
+                trail.append(samples[j:])
+                self.arm_history[k:] = [samples[: j + 1]]
+                self.escapes += 1
+                path = np.vstack(trail[::-1])  # in the order executed
+                self._event(f"escape: retracing {len(path)} samples to a free configuration")
+                out.arm_time_s += self._retrace(path)
+                return True
+            trail.append(samples)
+        return False
 
     def _follow_line(self, path, duration, outcome, stop=None, retarget=None, **kw) -> LineResult:
         res = follow_path(
@@ -272,8 +302,15 @@ class PickEpisode:
         q0 = self.exec.q()
         aim = self.data.xpos[fruit_body] - axis * offset
         line, why = self.planner.checked_line(q0, aim, axis, self.others(), fruit)
-        if line is None:
-            return f"approach from the reached pre-grasp: {why}"
+        if line is None:  # the base stopped a few mm off the stance: try the stance's own line
+            arm = self.robot.arm_slice
+            alt = np.tile(q0, (len(stance.approach), 1))
+            alt[:, arm] = stance.approach[:, arm]
+            checker = self.planner.arm_checker(q0, self.others(), fruit)
+            ok = checker.edges_valid(alt[:-1, arm], alt[1:, arm], DEFAULT_EDGE_RESOLUTION_RAD)
+            if not np.all(ok):
+                return f"approach from the reached pre-grasp: {why}"
+            line = alt
         if self.recorder is not None:
             self.recorder.planned_path(float(self.data.time), "approach", self._tcp_points(line))
         speed = APPROACH_SPEED_MPS
