@@ -40,3 +40,43 @@ class ValidityChecker(Protocol):
         sampled so consecutive samples are at most `resolution` apart in max-norm
         (endpoints included), is valid."""
         ...
+
+
+class AllOf:
+    """Valid where every one of several checkers (same joints) says valid: e.g. the arm among
+    the world's obstacles and, with other spheres, against one part of the robot itself."""
+
+    def __init__(self, first: ValidityChecker, *rest: ValidityChecker) -> None:
+        self.checkers = (first, *rest)
+
+    @property
+    def dof(self) -> int:
+        return self.checkers[0].dof
+
+    @property
+    def lower(self) -> np.ndarray:
+        return self.checkers[0].lower
+
+    @property
+    def upper(self) -> np.ndarray:
+        return self.checkers[0].upper
+
+    def valid(self, qs: np.ndarray) -> np.ndarray:
+        qs = np.atleast_2d(qs)
+        ok = self.checkers[0].valid(qs)
+        for c in self.checkers[1:]:
+            if ok.any():
+                ok[ok] = c.valid(qs[ok])
+        return ok
+
+    def clearance(self, qs: np.ndarray) -> np.ndarray:
+        qs = np.atleast_2d(qs)
+        return np.min([c.clearance(qs) for c in self.checkers], axis=0)
+
+    def edges_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
+        a, b = np.atleast_2d(a), np.atleast_2d(b)
+        ok = self.checkers[0].edges_valid(a, b, resolution)
+        for c in self.checkers[1:]:
+            if ok.any():
+                ok[ok] = c.edges_valid(a[ok], b[ok], resolution)
+        return ok

@@ -1,4 +1,5 @@
-"""Ground truth for collisions: MuJoCo contacts between the robot and the rest of the world.
+"""Ground truth for collisions: MuJoCo contacts between the robot and the rest of the world,
+and between parts of the robot that may not touch (self-collisions).
 
 Only contacts with the geoms currently allowed (the target fruit while the cup approaches, holds
 and carries it) and with the payload (fruit already dropped into the robot's own bin) are
@@ -73,7 +74,10 @@ class ContactMonitor:
         g1, g2, dist = con.geom1, con.geom2, con.dist
         r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
         other = np.where(r1, g2, g1)
-        hit = (r1 != r2) & (dist <= 0) & ~self._ignored[other]
+        # robot vs world (unless allowed), and robot vs itself: MuJoCo only generates the
+        # self pairs that are not excluded (parent/child, the SRDF's disabled pairs), so any
+        # that touch are a real self-collision (e.g. the upper arm on the pedestal)
+        hit = (dist <= 0) & (((r1 != r2) & ~self._ignored[other]) | (r1 & r2))
         if not hit.any():
             return
         self.attempt.steps_in_contact += 1

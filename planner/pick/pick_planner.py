@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.environment import environment_from_primitives
 from planner.grid_result import Budget
 from planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
 from planner.pick.base_path import BasePlanner
@@ -21,7 +22,8 @@ from planner.pick.stance import Stance, StanceFailure, find_stance
 from planner.problem import PlanProblem, PlanResult
 from planner.registry import make_planner
 from planner.sphere_checker import SphereChecker
-from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from planner.sphere_robot import sphere_robot_from_robot
+from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf
 from robots import parts
 from robots.ik import IKSolver, IKTarget
 from robots.robot import HOME_ARM_Q, Robot
@@ -77,20 +79,32 @@ DROP_WIDE_SEEDS = 16
 CHASSIS_MARGIN_M = 0.01
 CHECKER_CACHE = 8
 """Checkers kept for reuse (least recently used dropped first)."""
+MOUNT_LINKS = ("base_link", "shoulder_link")
+"""Links of the arm that sit on the pedestal."""
+"""Checkers kept for reuse (least recently used dropped first)."""
+
+
+def _placed(g: parts.PartGeom, q: np.ndarray, margin: float) -> Primitive:
+    """A part of the base as a world primitive at the base pose of q, grown by `margin`."""
+    c, s = np.cos(q[2]), np.sin(q[2])
+    quat = (float(np.cos(q[2] / 2)), 0.0, 0.0, float(np.sin(q[2] / 2)))
+    x, y, z = g.pos
+    pos = (float(q[0] + c * x - s * y), float(q[1] + s * x + c * y), float(z))
+    size = tuple(h + margin for h in g.size)
+    return Primitive(f"robot/{g.name}", g.shape, size, pos, quat, kind="wall")
 
 
 def chassis_primitives(q: np.ndarray) -> list[Primitive]:
-    """The chassis and the bin on it (not the pedestal the arm stands on) as world primitives at
-    the base pose of q, grown by CHASSIS_MARGIN_M."""
-    c, s = np.cos(q[2]), np.sin(q[2])
-    quat = (float(np.cos(q[2] / 2)), 0.0, 0.0, float(np.sin(q[2] / 2)))
-    out = []
-    for g in (parts.BASE_GEOMS[0], *parts.bin_geoms()):
-        x, y, z = g.pos
-        pos = (float(q[0] + c * x - s * y), float(q[1] + s * x + c * y), float(z))
-        size = tuple(h + CHASSIS_MARGIN_M for h in g.size)
-        out.append(Primitive(f"robot/{g.name}", g.shape, size, pos, quat, kind="wall"))
-    return out
+    """The chassis and the bin on it (not the pedestal the arm stands on: see
+    `pedestal_primitive`) as world primitives at the base pose of q, grown by
+    CHASSIS_MARGIN_M."""
+    return [_placed(g, q, CHASSIS_MARGIN_M) for g in (parts.BASE_GEOMS[0], *parts.bin_geoms())]
+
+
+def pedestal_primitive(q: np.ndarray) -> Primitive:
+    """The pedestal under the arm, grown by CHASSIS_MARGIN_M. The links mounted on it
+    (MOUNT_LINKS) always overlap it; it is checked against the others only."""
+    return _placed(parts.BASE_GEOMS[1], q, CHASSIS_MARGIN_M)
 
 
 def fruit_obstacle(fruit: Fruit) -> Primitive:
@@ -128,7 +142,7 @@ class PickPlanner:
             for b in scene.bins
         ]
         self._queries = 0
-        self._chassis: SphereChecker | None = None
+        self._chassis: AllOf | None = None
         self._checkers: dict[tuple, object] = {}
         self.safety_net_hits = 0
         """Arm queries stopped by ARM_PLAN_SAFETY_S rather than by their work budget."""
@@ -178,7 +192,7 @@ class PickPlanner:
         target: Fruit | None,
         extra: tuple[Primitive, ...] = (),
         payload: Payload | None = None,
-    ) -> SphereChecker:
+    ) -> AllOf:
         """The six arm joints with the base held at q's: arm spheres against the world and
         against the chassis and bin as the exact boxes they are, placed at the base pose.
         A `payload` (the fruit in the cup) moves with the tool and must stay clear too: the
@@ -190,21 +204,39 @@ class PickPlanner:
 
         def build() -> SphereChecker:
             world = [*self._obstacles(hanging, target), *chassis_primitives(full), *extra]
-            return SphereChecker.from_robot(
-                self.robot, self._spheres_with(payload), world, active_joints=arm, base_q=full
+            spheres = self._spheres_with(payload)
+            return AllOf(
+                SphereChecker.from_robot(
+                    self.robot, spheres, world, active_joints=arm, base_q=full
+                ),
+                self._pedestal_checker(spheres, full),
             )
 
         return self._cached(key, build)
 
+    def _pedestal_checker(self, spheres: dict, q: np.ndarray) -> SphereChecker:
+        """The arm's spheres beyond the mount links (and a payload) against the pedestal at
+        q's base pose, the arm joints active; self pairs are the main checker's job."""
+        arm = np.arange(self.robot.nq)[self.robot.arm_slice]
+        moving = {k: v for k, v in spheres.items() if k not in MOUNT_LINKS}
+        robot = sphere_robot_from_robot(self.robot, moving, arm, q)
+        links = list(moving)
+        every = frozenset(frozenset((a, b)) for a in links for b in links if a != b)
+        robot = dataclasses.replace(robot, excluded=every)
+        return SphereChecker(robot, environment_from_primitives([pedestal_primitive(q)]))
+
     def chassis_clear(self, q: np.ndarray) -> bool:
-        """The arm at q clear of the chassis and bin (and of itself): `arm_checker`'s test
+        """The arm at q clear of the chassis, pedestal and bin (and of itself): `arm_checker`'s test
         against the robot's own boxes, made in the base frame with one checker built once
         (building a checker per base pose cost 10-20 ms, most of the stance search's time)."""
         if self._chassis is None:
             arm = np.arange(self.robot.nq)[self.robot.arm_slice]
             origin = np.zeros(self.robot.nq)
-            self._chassis = SphereChecker.from_robot(
-                self.robot, self._arm_spheres, chassis_primitives(origin), arm, origin
+            self._chassis = AllOf(
+                SphereChecker.from_robot(
+                    self.robot, self._arm_spheres, chassis_primitives(origin), arm, origin
+                ),
+                self._pedestal_checker(self._arm_spheres, origin),
             )
         return bool(self._chassis.valid(np.asarray(q)[self.robot.arm_slice][None])[0])
 

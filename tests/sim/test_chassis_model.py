@@ -1,0 +1,60 @@
+"""The planning model of the robot's own body agrees with MuJoCo: every arm pose in which MuJoCo
+finds the arm touching the chassis, the pedestal or the bin is one the planner rejects.
+
+Regression (shelf seed 500, orange_0_0_3): the planner did not model the pedestal; reaching
+low, the upper arm ran into it, the shoulder stalled 0.14 rad behind its command and the arm
+hit a shelf board that the command cleared by 1.8 cm.
+"""
+
+import mujoco
+import numpy as np
+import pytest
+
+from planner.pick.pick_planner import PickPlanner
+from robots import parts
+from robots.robot import load_robot
+from scenes.generators import generate
+from sim.world import build_world
+
+BODY_PARTS = {"chassis", "pedestal", *(g.name for g in parts.bin_geoms())}
+
+
+@pytest.fixture(scope="module")
+def setup():
+    robot = load_robot()
+    scene = generate("orchard", 0, rows=1, trees_per_row=1)
+    return robot, build_world(scene, robot), PickPlanner(robot, scene, "de-astar", 0)
+
+
+def _touches_body(world, data) -> bool:
+    model = world.model
+    for c in data.contact[: data.ncon]:
+        if c.dist > 0:
+            continue
+        names = {model.geom(c.geom1).name, model.geom(c.geom2).name}
+        if names & BODY_PARTS and len(names - BODY_PARTS) == 1:
+            other = (names - BODY_PARTS).pop()
+            body = model.geom_bodyid[model.geom(other).id]
+            if body in world.robot_body_ids:
+                return True
+    return False
+
+
+def test_every_pose_mujoco_finds_touching_the_body_is_rejected(setup):
+    robot, world, planner = setup
+    data = world.new_data()
+    rng = np.random.default_rng(7)
+    arm = robot.arm_slice
+    lo, hi = robot.limits.lower[arm], robot.limits.upper[arm]
+    touching = missed = 0
+    for _ in range(3000):
+        q = robot.configuration(
+            0.0, 0.0, 0.0, rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
+        )
+        data.qpos[world.qpos_adr] = q
+        mujoco.mj_forward(world.model, data)
+        if _touches_body(world, data):
+            touching += 1
+            missed += planner.chassis_clear(q)
+    assert touching > 50  # the sweep really reaches the body
+    assert missed == 0
