@@ -46,6 +46,9 @@ FREE_SPEED_SCALE = 0.6
 RELEASE_WAIT_S = 0.6
 BACK_OUT_SPEED_RAD_S = 0.5
 """Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
+TRACKING_TUBE_RAD = 0.05
+"""A joint this far from its command (7 mrad is usual) has left the checked path (blocked or
+pushed): the motion stops as at a contact."""
 
 
 @dataclass
@@ -138,11 +141,15 @@ class PickEpisode:
         unless the motion started in contact (an escape must be allowed to move); `extra()` may
         give another reason to stop."""
         armed = self.contacts.last_hit is None
+        adr = self.world.qpos_adr
 
         def stop(*_args) -> str:
             if armed and self.contacts.last_hit is not None:
                 mine, other = self.contacts.last_hit
                 return f"contact: {mine} touched {other}"
+            err = float(np.max(np.abs(self.data.qpos[adr] - self.exec.target)))
+            if armed and err > TRACKING_TUBE_RAD:
+                return f"contact: tracking error {err:.3f} rad, the robot left the checked path"
             return extra() if extra is not None else ""
 
         return stop
