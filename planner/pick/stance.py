@@ -5,7 +5,8 @@ Candidates: approach directions around the horizontal bearing from the base to t
 (BEARING_OFFSETS), tilted up or down (TILTS), with the base seeded behind the pre-grasp point so
 that the fruit is ahead of the arm. Whole-body IK then places base and arm together. Candidates
 are tried cheapest-first (base travel + arm motion from home), and the first that passes every
-check is taken. The reason for the last failure is kept for the fruit's record.
+check is taken (`check_candidate`: the reachability oracle in `reach_oracle` judges with the same
+tests). The reason for the last failure is kept for the fruit's record.
 """
 
 from __future__ import annotations
@@ -63,7 +64,9 @@ def _axis(bearing: float, tilt: float) -> np.ndarray:
     return np.array([np.cos(tilt) * np.cos(bearing), np.cos(tilt) * np.sin(bearing), np.sin(tilt)])
 
 
-def _candidates(fruit_pos: np.ndarray, base_xy: np.ndarray, travel: Travel):
+def stance_candidates(fruit_pos: np.ndarray, base_xy: np.ndarray, travel: Travel):
+    """Every (heuristic, axis, base seed xy, bearing) of the fast search, cheapest first (the
+    base seed faces the fruit: yaw = bearing)."""
     d = fruit_pos[:2] - base_xy
     bearing0 = float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-6 else 0.0
     out = []
@@ -78,6 +81,47 @@ def _candidates(fruit_pos: np.ndarray, base_xy: np.ndarray, travel: Travel):
     out = [(h + float(d), *rest) for (h, *rest), d in zip(out, drive)]
     out.sort(key=lambda c: c[0])
     return out
+
+
+def pregrasp_and_contact(
+    fruit_pos: np.ndarray, fruit_radius: float, axis: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The TCP at the pre-grasp (STANDOFF_M off the fruit surface, behind it along `axis`) and
+    where the approach line ends (the cup at the surface, CONTACT_DEPTH_M off it)."""
+    pre = fruit_pos - axis * (fruit_radius + STANDOFF_M)
+    contact = fruit_pos - axis * (fruit_radius - CONTACT_DEPTH_M)
+    return pre, contact
+
+
+def check_candidate(
+    solver: IKSolver,
+    q: np.ndarray,
+    contact: np.ndarray,
+    axis: np.ndarray,
+    checker: ValidityChecker,
+    base_ok: Callable[[np.ndarray], bool],
+    drive_check: Callable[[np.ndarray], str] | None = None,
+    arm_check: Callable[[np.ndarray], str] | None = None,
+) -> tuple[np.ndarray | None, str]:
+    """Every test a stance must pass, for the whole-body pre-grasp q (an IK solution): the base
+    on the floor; q and q with the arm folded collision-free; the arm clear of the chassis and
+    bin (`arm_check`); a straight approach line from q's TCP to `contact` along `axis`, valid at
+    DEFAULT_EDGE_RESOLUTION_RAD; the base able to drive there (`drive_check`).
+
+    Returns (approach line (K, nq), "") or (None, why). `find_stance` and the reachability
+    oracle (`planner.pick.reach_oracle`) both judge candidates with it."""
+    why = _check(q, solver.robot, checker, base_ok, arm_check)
+    if why:
+        return None, why
+    line, why = cartesian_line(solver, q, contact, axis)
+    if line is None:
+        return None, f"approach line: {why}"
+    if not np.all(checker.edges_valid(line[:-1], line[1:], DEFAULT_EDGE_RESOLUTION_RAD)):
+        return None, "approach line in collision"
+    why = drive_check(q) if drive_check is not None else ""
+    if why:
+        return None, f"base cannot get there: {why}"
+    return line, ""
 
 
 def _check(q, robot, checker, base_ok, arm_check) -> str:
@@ -122,10 +166,11 @@ def find_stance(
     reason, ik_failures, tried = "no candidate", 0, 0
     if travel is None:
         travel = lambda pts: np.linalg.norm(pts - base_q[:2], axis=1)  # noqa: E731
-    for heuristic, axis, xy, bearing in _candidates(fruit_pos, base_q[:2], travel)[:max_candidates]:
+    for heuristic, axis, xy, bearing in stance_candidates(fruit_pos, base_q[:2], travel)[
+        :max_candidates
+    ]:
         tried += 1
-        pre = fruit_pos - axis * (fruit_radius + STANDOFF_M)
-        contact = fruit_pos - axis * (fruit_radius - CONTACT_DEPTH_M)
+        pre, contact = pregrasp_and_contact(fruit_pos, fruit_radius, axis)
         for arm_seed in ARM_SEEDS:
             seed = robot.configuration(xy[0], xy[1], bearing, arm_seed)
             res = solver.solve(
@@ -136,20 +181,11 @@ def find_stance(
                 reason = f"no IK solution for the pre-grasp ({res.reason})"
                 continue
             q = res.q
-            why = _check(q, robot, checker, base_ok, arm_check)
-            if why:
-                reason = why
-                continue
-            line, why = cartesian_line(solver, q, contact, axis)
+            line, why = check_candidate(
+                solver, q, contact, axis, checker, base_ok, drive_check, arm_check
+            )
             if line is None:
-                reason = f"approach line: {why}"
-                continue
-            if not np.all(checker.edges_valid(line[:-1], line[1:], DEFAULT_EDGE_RESOLUTION_RAD)):
-                reason = "approach line in collision"
-                continue
-            why = drive_check(q) if drive_check is not None else ""
-            if why:
-                reason = f"base cannot get there: {why}"
+                reason = why
                 continue
             arm_motion = float(np.linalg.norm(q[robot.arm_slice] - HOME_ARM_Q))
             return Stance(q, line, axis, contact, heuristic + ARM_WEIGHT * arm_motion, tried)

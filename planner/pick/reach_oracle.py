@@ -1,0 +1,844 @@
+"""A reachability oracle: can ANY stance pick this fruit, judged by the stance search's own tests?
+
+The fast stance search (`stance.find_stance`) tries 40 candidates around the bearing from where
+the robot is. This oracle searches far wider, slowly and deterministically, for one stance per
+fruit (an existence question: it stops at the first valid one) with exactly the same acceptance
+tests (`stance.check_candidate`): whole-body IK to the pre-grasp, the base on the floor and able
+to stand there with the arm folded, the arm clear of the chassis and bin, a straight approach
+line collision-free at DEFAULT_EDGE_RESOLUTION_RAD, and a base path from the robot's START pose.
+
+It judges against the static world only (scene primitives and bins, inflated as the pick
+planner inflates them): other fruit are not obstacles, since they may be picked first. So it is
+an upper bound: a fruit the oracle calls unreachable cannot honestly be reached by the fast
+search, which sees hanging fruit as obstacles; a reachable one may still be out of the fast
+search's 40 candidates or blocked by fruit.
+
+Search space, most likely first (levels), each candidate = approach axis x base seed x arm seed:
+0. the fast search's own 60 candidates from the start pose (all its bearings, tilts, back-offs);
+1. AXIS_BEARINGS_DEG x AXIS_TILTS_DEG approach axes over the full circle (axes whose approach
+   corridor is clearest first), base 0.8 m behind the pre-grasp facing the fruit;
+2. and 3. more base seeds on rings of BASE_RADII_M around the fruit, to the side of the approach
+   (BASE_SIDE_DEG) and yawed (BASE_YAW_DEG);
+4. EXTRA_ARM_SEEDS more arm seeds (uniform in +-pi, from a Generator seeded by scene seed and
+   fruit name: a fruit's answer does not depend on which other fruit are asked about).
+Whole-body IK from each seed (ARM_SEEDS: the stance module's, then the extra ones) moves base and
+arm together; the seed only picks the basin. Work is counted, never timed: `max_ik_solves` whole-
+body IK solves per fruit; the answer says whether the search space was exhausted or the budget.
+
+Exact pruning before any IK (each provably implies a failed acceptance test, so it only saves
+time): the pre-grasp farther from every base pose on the floor than the arm can reach (sum of the
+chain's link offsets); the cup's own spheres (tool and wrist 3, which are rigid with the TCP and
+centred on its axis, whatever the roll) inside an obstacle at the pre-grasp or anywhere on the
+approach line. Seeds off the floor, with the folded robot's footprint on an obstacle, or out of
+the arm's reach are skipped (another seed covers them: IK moves the base).
+
+Speed (the stance search's tests in Python cost 2-50 ms per candidate; the oracle judges up to
+~10,000 per fruit): candidates are judged in batches. `BatchIK` is IKSolver's damped least squares
+compiled (same error, damping, step clamp, stall rule; solutions agree to 1e-12), for the pre-
+grasp and for `cartesian_line`'s approach lines; the cheap tests run on the whole batch, then
+the necessary ones that are cheap or remembered (the arm test, the drive test: a pose whose
+nearby free floor lies in no region connected to the start cannot be driven to); only what
+passes all of them goes to IKSolver (which has the last word on a solution) and to
+`check_candidate`, which judges it in full. The reasons counted are the first test a candidate
+failed in that order.
+
+May import planner (pick planner, stance, Cartesian lines), robots and scenes; never mujoco or
+rerun.
+"""
+
+from __future__ import annotations
+
+import re
+import zlib
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numba as nb
+import numpy as np
+import pinocchio as pin
+from scipy import ndimage
+
+from planner.environment import BOX, CAPSULE, CYLINDER, SPHERE, Environment
+from planner.pick.base_path import ESCAPE_RADIUS_M
+from planner.pick.cartesian import MAX_JOINT_STEP, POINT_SPACING_M
+from planner.pick.pick_planner import PickPlanner
+from planner.pick.stance import (
+    ARM_SEEDS,
+    check_candidate,
+    pregrasp_and_contact,
+    stance_candidates,
+)
+from planner.sphere_kinematics import PRISMATIC, chain_from_model, joint_poses
+from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from robots import ik as ik_module
+from robots.ik import IKTarget
+from robots.robot import HOME_ARM_Q, Robot
+from scenes.model import Fruit, Scene
+
+AXIS_BEARINGS_DEG = tuple(np.arange(0.0, 360.0, 22.5))
+AXIS_TILTS_DEG = (0.0, 25.0, -25.0, 45.0, -45.0, 60.0, -60.0, 75.0)
+"""Approach tilts (positive: the cup points up, coming from below), in order of preference."""
+BASE_RADII_M = (0.8, 0.65, 1.0, 0.5, 1.15, 0.4, 1.3)
+BASE_SIDE_DEG = (0.0, 35.0, -35.0, 70.0, -70.0)
+"""Where on the ring the base seed stands, relative to straight behind the approach."""
+BASE_YAW_DEG = (0.0, 40.0, -40.0)
+"""Base seed yaw relative to facing the fruit."""
+LEVEL_SEEDS: tuple[tuple[tuple[float, float, float], ...], ...] = (
+    ((0.8, 0.0, 0.0),),
+    ((0.65, 0.0, 0.0), (1.0, 0.0, 0.0), (0.8, 35.0, 0.0), (0.8, -35.0, 0.0), (0.8, 0.0, 40.0),
+     (0.8, 0.0, -40.0)),
+)  # fmt: skip
+"""Base seeds (radius, side, yaw) of levels 1 and 2; level 3 takes the rest of the rings."""
+EXTRA_ARM_SEEDS = 4
+EXTRA_SEED_BASES = ((0.8, 0.0, 0.0), (0.65, 0.0, 0.0), (1.0, 0.0, 0.0))
+"""Base seeds tried with the extra arm seeds (level 4)."""
+IK_MAX_ITERS = 40
+"""Iterations per IK solve (the stance search allows 150): from a seed in the right basin IK
+converges in about 10; a seed that needs more is usually in none, and the next seed is cheaper.
+The acceptance tolerance is the stance search's."""
+DEFAULT_MAX_IK_SOLVES = 40000
+"""More than the whole search space of a fruit (about 28,000 candidates): by default the search
+is exhaustive; a smaller budget trades completeness for time."""
+IK_TOLERANCE = 1e-4
+"""IKSolver.solve's default acceptance tolerance (what the stance search uses)."""
+FIRST_CHUNK, MAX_CHUNK = 32, 512
+"""Candidates are solved in batches, growing from the first (cheap early exits) to the last."""
+CORRIDOR_M = (0.1, 0.6)
+"""Axes are ordered by the clearance of the corridor from this far behind the fruit's surface."""
+PRUNE_TOLERANCE_M = 2e-3
+"""Slack in the exact pruning for IK residuals (1e-4 m and rad at most)."""
+NO_IK = "no IK solution for the pre-grasp"
+OFF_FLOOR = "base stance is off the floor"
+IN_COLLISION = "pre-grasp configuration in collision"
+FOLDED_IN_COLLISION = "the base cannot stand there with the arm folded"
+LINE_IK = "approach line: IK failed on the line at #/#"
+LINE_JUMP = "approach line: joint jump of # rad on the line"
+LINE_IN_COLLISION = "approach line in collision"
+"""The reasons (as `reason_class` gives them) of the stance search's tests that the oracle runs
+on whole batches itself (tests/planner/test_reach_oracle.py holds them to check_candidate's)."""
+LEVEL_NAMES = (
+    "fast-search candidates",
+    "axes, base behind",
+    "axes, near base seeds",
+    "axes, all base seeds",
+    "axes, extra arm seeds",
+)
+
+
+@dataclass
+class FruitReach:
+    """The oracle's answer for one fruit (`why`: the stance found, or the failure counts)."""
+
+    name: str
+    reachable: bool
+    why: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "reachable": self.reachable, "why": self.why}
+
+
+def reason_class(reason: str) -> str:
+    """A failure reason without its particulars (numbers, parenthesised details)."""
+    text = re.sub(r"\([^)]*\)", "", reason)
+    text = re.sub(r"\d+(\.\d+)?", "#", text)
+    return " ".join(text.split()) or "unknown"
+
+
+def _axis(bearing: float, tilt: float) -> np.ndarray:
+    return np.array([np.cos(tilt) * np.cos(bearing), np.cos(tilt) * np.sin(bearing), np.sin(tilt)])
+
+
+def point_distances(points: np.ndarray, env: Environment) -> np.ndarray:
+    """(P, 3) world points -> (P,) signed distance to the nearest obstacle of `env` (+inf when
+    there is none); the same shape formulas as the compiled checker (`sphere_collision`)."""
+    points = np.atleast_2d(points)
+    if len(env) == 0:
+        return np.full(len(points), np.inf)
+    d = points[:, None, :] - env.positions[None]
+    local = np.einsum("pmj,mji->pmi", d, env.rotations)
+    x, y, z = local[..., 0], local[..., 1], local[..., 2]
+    s0, s1, s2 = env.sizes[:, 0], env.sizes[:, 1], env.sizes[:, 2]
+    qx, qy, qz = np.abs(x) - s0, np.abs(y) - s1, np.abs(z) - s2
+    box = np.sqrt(np.maximum(qx, 0) ** 2 + np.maximum(qy, 0) ** 2 + np.maximum(qz, 0) ** 2)
+    box += np.minimum(np.maximum(qx, np.maximum(qy, qz)), 0.0)
+    sphere = np.sqrt(x * x + y * y + z * z) - s0
+    dz = z - np.clip(z, -s1, s1)
+    capsule = np.sqrt(x * x + y * y + dz * dz) - s0
+    dr, dh = np.sqrt(x * x + y * y) - s0, np.abs(z) - s1
+    cylinder = np.sqrt(np.maximum(dr, 0) ** 2 + np.maximum(dh, 0) ** 2)
+    cylinder += np.minimum(np.maximum(dr, dh), 0.0)
+    kinds = env.kinds[None]
+    out = np.where(kinds == BOX, box, np.inf)
+    out = np.where(kinds == SPHERE, sphere, out)
+    out = np.where(kinds == CAPSULE, capsule, out)
+    out = np.where(kinds == CYLINDER, cylinder, out)
+    return out.min(axis=1)
+
+
+# -- batched whole-body IK ------------------------------------------------------------------
+# `robots.ik.IKSolver`'s damped least squares (same error, damping, step clamp, clipping and
+# stall rule), compiled and run over a whole batch of seeds: ~50x cheaper per solve than the
+# Python solver, whose per-iteration overhead would dominate the oracle. Every solution it reports
+# converged is handed to IKSolver as the seed (which returns it at once when it is a solution),
+# so the acceptance test stays IKSolver's.
+
+
+@nb.njit(cache=True)
+def _cholesky_solve(a, b, n):
+    """Solve a x = b for a symmetric positive definite (n, n) a; a is overwritten."""
+    for j in range(n):
+        d = a[j, j]
+        for k in range(j):
+            d -= a[j, k] * a[j, k]
+        d = np.sqrt(max(d, 1e-300))
+        a[j, j] = d
+        for i in range(j + 1, n):
+            v = a[i, j]
+            for k in range(j):
+                v -= a[i, k] * a[j, k]
+            a[i, j] = v / d
+    x = b.copy()
+    for i in range(n):
+        for k in range(i):
+            x[i] -= a[i, k] * x[k]
+        x[i] /= a[i, i]
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            x[i] -= a[k, i] * x[k]
+        x[i] /= a[i, i]
+    return x
+
+
+@nb.njit(cache=True)
+def _tcp_error(q, target, axis, chain, tcp, active, rot, pos, e, jac):
+    """IKSolver._error for an axis target: fills e (6,) and the task Jacobian jac (6, nq);
+    returns |e|."""
+    parents, rotations, translations, axes, kinds, q_index, q_fixed = chain
+    tcp_joint, tcp_rot, tcp_pos, moves = tcp
+    joint_poses(q, parents, rotations, translations, axes, kinds, q_index, q_fixed, rot, pos)
+    p = np.zeros(3)
+    a_cur = np.zeros(3)
+    x_cur = np.zeros(3)
+    for a in range(3):
+        p[a] = pos[tcp_joint, a]
+        for b in range(3):
+            p[a] += rot[tcp_joint, a, b] * tcp_pos[b]
+            a_cur[a] += rot[tcp_joint, a, b] * tcp_rot[b, 2]
+            x_cur[a] += rot[tcp_joint, a, b] * tcp_rot[b, 0]
+    norm = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
+    ad = axis / norm
+    cx = a_cur[1] * ad[2] - a_cur[2] * ad[1]
+    cy = a_cur[2] * ad[0] - a_cur[0] * ad[2]
+    cz = a_cur[0] * ad[1] - a_cur[1] * ad[0]
+    n = np.sqrt(cx * cx + cy * cy + cz * cz)
+    dot = a_cur[0] * ad[0] + a_cur[1] * ad[1] + a_cur[2] * ad[2]
+    angle = np.arctan2(n, dot)
+    for a in range(3):
+        e[a] = target[a] - p[a]
+    if n > 1e-12:
+        e[3], e[4], e[5] = cx / n * angle, cy / n * angle, cz / n * angle
+    elif dot < 0:
+        e[3], e[4], e[5] = x_cur[0] * np.pi, x_cur[1] * np.pi, x_cur[2] * np.pi
+    else:
+        e[3], e[4], e[5] = 0.0, 0.0, 0.0
+    jac[:] = 0.0
+    for j in range(1, len(parents)):
+        col = q_index[j]
+        if col < 0 or not moves[j] or not active[j]:
+            continue
+        w = np.zeros(3)
+        for a in range(3):
+            for b in range(3):
+                w[a] += rot[j, a, b] * axes[j, b]
+        if kinds[j] == PRISMATIC:
+            for a in range(3):
+                jac[a, col] = w[a]
+            continue
+        dx, dy, dz = p[0] - pos[j, 0], p[1] - pos[j, 1], p[2] - pos[j, 2]
+        jac[0, col] = w[1] * dz - w[2] * dy
+        jac[1, col] = w[2] * dx - w[0] * dz
+        jac[2, col] = w[0] * dy - w[1] * dx
+        # rotation rows projected off the current axis (turning about it changes nothing)
+        wa = w[0] * a_cur[0] + w[1] * a_cur[1] + w[2] * a_cur[2]
+        for a in range(3):
+            jac[3 + a, col] = w[a] - a_cur[a] * wa
+    err = 0.0
+    for a in range(6):
+        err += e[a] * e[a]
+    return np.sqrt(err)
+
+
+@nb.njit(cache=True)
+def _descend(q, target, axis, chain, tcp, active, lower, upper, max_iters, tol, params, work):
+    """IKSolver._descend from q (already inside the limits): (q, residual)."""
+    damping, min_damping, max_step = params[0], params[1], params[2]
+    stall_ratio, stall_iters = params[3], int(params[4])
+    rot, pos, e, jac = work
+    err = _tcp_error(q, target, axis, chain, tcp, active, rot, pos, e, jac)
+    best, stalled = np.inf, 0
+    for _ in range(max_iters):
+        if err < tol:
+            break
+        if err < best * (1.0 - stall_ratio):
+            best, stalled = err, 0
+        else:
+            stalled += 1
+            if stalled >= stall_iters:
+                break
+        lam = damping * err * err + min_damping
+        a = jac @ jac.T
+        for k in range(6):
+            a[k, k] += lam
+        dq = jac.T @ _cholesky_solve(a, e.copy(), 6)
+        step = np.max(np.abs(dq))
+        if step > max_step:
+            dq *= max_step / step
+        q = np.minimum(np.maximum(q + dq, lower), upper)
+        err = _tcp_error(q, target, axis, chain, tcp, active, rot, pos, e, jac)
+    return q, err
+
+
+@nb.njit(cache=True)
+def _work(n_joints, nq):
+    return np.empty((n_joints, 3, 3)), np.empty((n_joints, 3)), np.empty(6), np.empty((6, nq))
+
+
+@nb.njit(cache=True)
+def _batch_ik(targets, axes_in, seeds, chain, tcp, active, lower, upper, max_iters, tol, params):
+    """DLS IK of every row (joints where `active`); returns (q (N, nq), residual (N,))."""
+    work = _work(len(chain[0]), seeds.shape[1])
+    out, res = np.empty_like(seeds), np.empty(len(seeds))
+    for n in range(len(seeds)):
+        q0 = np.minimum(np.maximum(seeds[n], lower), upper)
+        args = (chain, tcp, active, lower, upper, max_iters, tol, params, work)
+        out[n], res[n] = _descend(q0, targets[n], axes_in[n], *args)
+    return out, res
+
+
+@nb.njit(cache=True)
+def _batch_lines(starts, ends, axes_in, chain, tcp, active, lower, upper, max_iters, tol, params,
+                 accept, spacing, max_jump, max_points):  # fmt: skip
+    """`cartesian_line` for every row (arm joints `active`): (status (N,): 0 made, else the
+    point k where IK failed, or -k where the joint jump exceeded max_jump; waypoints
+    (N, max_points + 1, nq); points (N,))."""
+    nq = starts.shape[1]
+    work = _work(len(chain[0]), nq)
+    status = np.zeros(len(starts), np.int64)
+    points = np.zeros(len(starts), np.int64)
+    out = np.zeros((len(starts), max_points + 1, nq))
+    zero = np.zeros(3)
+    for r in range(len(starts)):
+        q = starts[r].copy()
+        rot, pos, e, jac = work
+        _tcp_error(q, zero, axes_in[r], chain, tcp, active, rot, pos, e, jac)
+        p0 = -e[:3]
+        d = ends[r] - p0
+        n = max(1, int(np.ceil(np.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2) / spacing)))
+        if n > max_points:
+            status[r] = 1
+            continue
+        points[r] = n
+        out[r, 0] = q
+        for k in range(1, n + 1):
+            point = p0 + d * (k / n)
+            q0 = np.minimum(np.maximum(out[r, k - 1], lower), upper)
+            args = (chain, tcp, active, lower, upper, max_iters, tol, params, work)
+            q, err = _descend(q0, point, axes_in[r], *args)
+            if not err <= accept:
+                status[r] = k
+                break
+            if np.max(np.abs(q - out[r, k - 1])) > max_jump:
+                status[r] = -k
+                break
+            out[r, k] = q
+    return status, out, points
+
+
+class BatchIK:
+    """IKSolver's axis-target solves (whole-body or arm only) and `cartesian_line`, for many
+    rows in one compiled call. `max_iters` and `tol` as IKSolver's."""
+
+    def __init__(self, robot: Robot, max_iters: int = 150, tol: float = 1e-6) -> None:
+        model = robot.model
+        self.chain = chain_from_model(model)
+        if not np.array_equal(
+            self.chain.q_index[1:], [model.joints[j].idx_q for j in range(1, model.njoints)]
+        ):
+            raise ValueError("BatchIK needs one configuration column per joint, in model order")
+        frame = model.frames[robot.tcp_frame_id]
+        moves = np.zeros(model.njoints, dtype=np.bool_)
+        j = frame.parentJoint
+        while j > 0:
+            moves[j] = True
+            j = model.parents[j]
+        self.tcp = (
+            int(frame.parentJoint),
+            np.array(frame.placement.rotation),
+            np.array(frame.placement.translation),
+            moves,
+        )
+        self.whole_body = np.ones(model.njoints, dtype=np.bool_)
+        self.arm = np.array(
+            [j > 0 and model.joints[j].idx_q >= robot.arm_slice.start for j in range(model.njoints)]
+        )
+        self.lower, self.upper = robot.limits.lower.copy(), robot.limits.upper.copy()
+        self.max_iters, self.tol = int(max_iters), float(tol)
+        self.params = np.array(
+            [
+                ik_module.DAMPING,
+                ik_module.MIN_DAMPING,
+                ik_module.MAX_STEP_RAD,
+                ik_module.STALL_RATIO,
+                ik_module.STALL_ITERS,
+            ]
+        )
+
+    def _common(self, active: np.ndarray) -> tuple:
+        return (
+            self.chain.packed(),
+            self.tcp,
+            active,
+            self.lower,
+            self.upper,
+            self.max_iters,
+            self.tol,
+            self.params,
+        )
+
+    def solve(
+        self, targets: np.ndarray, axes: np.ndarray, seeds: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Whole-body: (q (N, nq), residual (N,)) from seeds (N, nq) for TCP targets (N, 3)
+        with approach axes (N, 3)."""
+        seeds = np.ascontiguousarray(seeds, dtype=float).reshape(len(seeds), -1)
+        if len(seeds) == 0:
+            return seeds.copy(), np.zeros(0)
+        targets = np.ascontiguousarray(targets, dtype=float)
+        axes = np.ascontiguousarray(axes, dtype=float)
+        return _batch_ik(targets, axes, seeds, *self._common(self.whole_body))
+
+    def lines(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        axes: np.ndarray,
+        accept: float = 1e-4,
+        spacing: float = POINT_SPACING_M,
+        max_jump: float = MAX_JOINT_STEP,
+        max_points: int = 64,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`cartesian_line(solver, start, end, axis)` per row, arm only: (status (N,): 0 when
+        the line was made, k > 0 when IK failed at point k (or the line needs more than
+        `max_points`: 1), -k for a joint jump at point k; waypoints (N, max_points + 1, nq),
+        valid up to points (N,) + 1)."""
+        starts = np.ascontiguousarray(starts, dtype=float).reshape(len(starts), -1)
+        ends = np.ascontiguousarray(ends, dtype=float).reshape(-1, 3)
+        axes = np.ascontiguousarray(axes, dtype=float).reshape(-1, 3)
+        common = self._common(self.arm)
+        return _batch_lines(starts, ends, axes, *common, accept, spacing, max_jump, max_points)
+
+
+@dataclass
+class _Search:
+    """Counts of one fruit's search."""
+
+    reasons: Counter = field(default_factory=Counter)
+    pruned: Counter = field(default_factory=Counter)
+    seen: dict = field(default_factory=dict)
+    drives: dict = field(default_factory=dict)
+    footprints: dict = field(default_factory=dict)
+    with_target: object = None
+    """The static world with the target fruit hanging in it (driving, reaching the pre-grasp)."""
+    candidates: int = 0
+    ik_solves: int = 0
+    skipped: int = 0
+    complete: bool = True
+
+
+def _by_count(kv: tuple[str, int]) -> tuple[int, str]:
+    return (-kv[1], kv[0])
+
+
+class ReachOracle:
+    """The oracle for one scene, from the robot's start pose (see the module docstring)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Scene,
+        seed: int = 0,
+        planner: PickPlanner | None = None,
+        max_ik_solves: int = DEFAULT_MAX_IK_SOLVES,
+    ) -> None:
+        if max_ik_solves < 1:
+            raise ValueError(f"max_ik_solves must be >= 1, got {max_ik_solves}")
+        self.robot, self.scene, self.seed = robot, scene, int(seed)
+        self.max_ik_solves = int(max_ik_solves)
+        self.planner = planner or PickPlanner(robot, scene, "de-astar", seed)
+        self.ik = self.planner.ik
+        """The stance search's solver: approach lines are checked with it."""
+        self.batch_ik = BatchIK(robot, IK_MAX_ITERS, self.ik.tol)
+        self.line_ik = BatchIK(robot, self.ik.max_iters, self.ik.tol)
+        b = scene.base_start
+        self.start = robot.configuration(b.x, b.y, b.yaw)
+        self.checker = self.planner.whole_body_checker([], None)
+        self.env: Environment = self.checker.arm_vs_world.environment
+        self.travel = self.planner.base.distance_field(self.start[:2])
+        self._labels, self._start_regions = self._floor_regions()
+        self._tool_balls = self._cup_balls()
+        self._pan_local, self._reach = self._arm_reach()
+
+    # -- exact pruning -----------------------------------------------------------------------
+    def _cup_balls(self) -> np.ndarray:
+        """(B, 2) rows (z along the TCP axis, radius) of balls that the arm's spheres rigid with
+        the TCP contain at every roll about the axis: a sphere centred rho off the axis with
+        radius r contains the on-axis ball of radius r - rho."""
+        model, tcp = self.robot.model, self.robot.model.frames[self.robot.tcp_frame_id]
+        spheres = self.planner.spheres
+        rows = []
+        for link in spheres.links:
+            fid = model.getFrameId(link)
+            if fid >= len(model.frames) or model.frames[fid].parentJoint != tcp.parentJoint:
+                continue
+            placement = model.frames[fid].placement
+            for c, r in zip(spheres.centers[link], spheres.radii[link]):
+                p = tcp.placement.actInv(placement.act(np.asarray(c, dtype=float)))
+                inner = float(r) - float(np.hypot(p[0], p[1]))
+                if inner > PRUNE_TOLERANCE_M:
+                    rows.append((float(p[2]), inner))
+        return np.array(rows).reshape(-1, 2)
+
+    def _arm_reach(self) -> tuple[np.ndarray, float]:
+        """The first arm joint's origin in the base frame, and a bound on the TCP's distance
+        from it (the sum of the chain's offsets beyond it: rotations keep lengths)."""
+        model = self.robot.model
+        first = self.robot.arm_slice.start
+        joints = [j for j in range(1, model.njoints) if model.joints[j].idx_q >= first]
+        data = model.createData()
+        pin.forwardKinematics(model, data, self.robot.configuration(0.0, 0.0, 0.0))
+        pan = np.array(data.oMi[joints[0]].translation)
+        reach = sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in joints[1:])
+        reach += float(np.linalg.norm(model.frames[self.robot.tcp_frame_id].placement.translation))
+        return pan, reach
+
+    def _out_of_reach(self, pre: np.ndarray) -> bool:
+        """No base pose on the floor puts the first arm joint within reach of `pre`."""
+        f, h = self.scene.floor, float(np.hypot(*self._pan_local[:2]))
+        dx = max(f.xmin - h - pre[0], 0.0, pre[0] - f.xmax - h)
+        dy = max(f.ymin - h - pre[1], 0.0, pre[1] - f.ymax - h)
+        dz = pre[2] - self._pan_local[2]
+        return float(np.sqrt(dx * dx + dy * dy + dz * dz)) > self._reach + PRUNE_TOLERANCE_M
+
+    def _cup_blocked(self, pre: np.ndarray, contact: np.ndarray, axis: np.ndarray) -> str:
+        """Why every IK solution at this axis must fail, judged from the cup alone ("" if it
+        may not): a ball of the cup inside an obstacle at the pre-grasp, or at a point of the
+        approach line (the points `cartesian_line` solves for)."""
+        if len(self._tool_balls) == 0 or len(self.env) == 0:
+            return ""
+        n = max(1, int(np.ceil(np.linalg.norm(contact - pre) / POINT_SPACING_M)))
+        tcp = pre + (contact - pre) * (np.arange(n + 1) / n)[:, None]
+        centres = tcp[:, None, :] + self._tool_balls[None, :, :1] * axis
+        d = point_distances(centres.reshape(-1, 3), self.env).reshape(len(tcp), -1)
+        hit = (d < self._tool_balls[None, :, 1] - PRUNE_TOLERANCE_M).any(axis=1)
+        if hit[0]:
+            return "pre-grasp configuration in collision (the cup, before IK)"
+        if hit.any():
+            return "approach line in collision (the cup, before IK)"
+        return ""
+
+    def _corridor(self, fruit: Fruit, axis: np.ndarray) -> float:
+        s = fruit.radius + np.arange(CORRIDOR_M[0], CORRIDOR_M[1] + 1e-9, 0.05)
+        return float(point_distances(np.asarray(fruit.pos) - s[:, None] * axis, self.env).min())
+
+    # -- candidates --------------------------------------------------------------------------
+    def _axes(self, fruit: Fruit) -> list[tuple[float, float, np.ndarray]]:
+        """(bearing, tilt, axis) of the grid, clearest corridor first, then by tilt preference,
+        then approaching from the start's side."""
+        pos = np.asarray(fruit.pos, dtype=float)
+        d = pos[:2] - self.start[:2]
+        toward = float(np.arctan2(d[1], d[0]))
+        out = []
+        for k, tilt in enumerate(np.radians(AXIS_TILTS_DEG)):
+            for bearing in np.radians(AXIS_BEARINGS_DEG):
+                axis = _axis(bearing, tilt)
+                clear = round(min(self._corridor(fruit, axis), 0.2), 2)
+                off = abs((bearing - toward + np.pi) % (2 * np.pi) - np.pi)
+                out.append(((-clear, k, round(off, 6)), bearing, tilt, axis))
+        out.sort(key=lambda c: c[0])
+        return [(b, t, a) for _, b, t, a in out]
+
+    def _candidates(self, fruit: Fruit, rng: np.random.Generator) -> Iterator[tuple]:
+        """(level, bearing, tilt, axis, base seed (x, y, yaw), arm seed), most likely first."""
+        pos = np.asarray(fruit.pos, dtype=float)
+        for _, axis, xy, bearing in stance_candidates(pos, self.start[:2], self.travel):
+            tilt = float(np.arcsin(np.clip(axis[2], -1.0, 1.0)))
+            for arm in ARM_SEEDS:
+                yield 0, float(bearing), tilt, axis, (xy[0], xy[1], float(bearing)), arm
+        axes = self._axes(fruit)
+        rest = tuple(
+            (r, s, y)
+            for r in BASE_RADII_M
+            for s in BASE_SIDE_DEG
+            for y in BASE_YAW_DEG
+            if not any((r, s, y) in level for level in LEVEL_SEEDS)
+        )
+        extra = [rng.uniform(-np.pi, np.pi, 6) for _ in range(EXTRA_ARM_SEEDS)]
+        levels = (
+            (1, LEVEL_SEEDS[0], ARM_SEEDS),
+            (2, LEVEL_SEEDS[1], ARM_SEEDS),
+            (3, rest, ARM_SEEDS),
+            (4, EXTRA_SEED_BASES, extra),
+        )
+        for level, bases, arms in levels:
+            for bearing, tilt, axis in axes:
+                for radius, side, yaw in bases:
+                    at = bearing + np.radians(side)
+                    xy = pos[:2] - radius * np.array([np.cos(at), np.sin(at)])
+                    for arm in arms:
+                        yield level, bearing, tilt, axis, (xy[0], xy[1], at + np.radians(yaw)), arm
+
+    def _seed_ok(self, base: tuple[float, float, float], pre: np.ndarray, st: _Search) -> bool:
+        """A base seed worth an IK solve: on the floor, the folded robot's footprint free, the
+        pre-grasp within the arm's reach from it."""
+        x, y, yaw = base
+        if not self.planner.base.base_ok(np.array([x, y])):
+            return False
+        if base not in st.footprints:  # each base seed comes with every arm seed
+            pose = np.array([[x, y, yaw]])
+            st.footprints[base] = bool(self.checker.footprint.valid_poses(pose)[0])
+        if not st.footprints[base]:
+            return False
+        c, s = np.cos(yaw), np.sin(yaw)
+        px, py, pz = self._pan_local
+        pan = np.array([x + c * px - s * py, y + s * px + c * py, pz])
+        return float(np.linalg.norm(pre - pan)) <= self._reach
+
+    # -- the acceptance tests ----------------------------------------------------------------
+    def _floor_regions(self) -> tuple[np.ndarray, set[int]]:
+        """Connected regions of the base planner's free floor cells, and those next to the
+        start. 4-connected: the grid search's diagonals never cut a corner, so a diagonal
+        step joins cells that a side cell joins too."""
+        grid = self.planner.base.grid
+        labels, _ = ndimage.label(~grid.blocked)
+        return labels, set(self._regions_near(labels, self.start[:2])) - {0}
+
+    def _regions_near(self, labels: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Labels of the cells within ESCAPE_RADIUS_M (a square) of xy: those the base planner
+        may connect xy to by a straight line."""
+        grid = self.planner.base.grid
+        c = grid.world_to_cell(np.asarray(xy, dtype=float)[None])[0]
+        r = int(np.ceil(ESCAPE_RADIUS_M / grid.resolution))
+        lo = np.maximum(c - r, 0)
+        hi = np.minimum(c + r + 1, labels.shape)
+        if np.any(hi <= lo):
+            return np.zeros(0, dtype=int)
+        return np.unique(labels[lo[0] : hi[0], lo[1] : hi[1]])
+
+    def _drive_check(self, q: np.ndarray, st: _Search) -> str:
+        """Why the base cannot drive from the start to q's base pose ("" if it can), with the
+        target hanging, as the stance search asks it (remembered per pose: candidates often
+        share their base). When no free cell the planner could join the pose to lies in a
+        floor region next to the start, no plan exists: that is said without planning."""
+        key = tuple(np.round(q[:3], 9))
+        if key not in st.drives:
+            if self._start_regions.isdisjoint(self._regions_near(self._labels, q[:2]).tolist()):
+                st.drives[key] = "no free floor near the stance connects to the start"
+            else:
+                plan = self.planner.base.plan(self.start, q[:3], st.with_target)
+                st.drives[key] = "" if plan.solved else plan.reason
+        return st.drives[key]
+
+    def _arm_check(self, q: np.ndarray, st: _Search) -> str:
+        """The stance search's arm test: the arm clear of the chassis and its bin, and the
+        pre-grasp clear of the target fruit (the arm gets there with the fruit in the way)."""
+        if not self.planner.chassis_clear(q):
+            return "arm touches the base or its bin"
+        if not st.with_target.valid(q[None])[0]:
+            return "arm touches the target fruit"
+        return ""
+
+    # -- the search --------------------------------------------------------------------------
+    def reach(self, fruit: Fruit) -> FruitReach:
+        """Search for one valid stance for `fruit` (see the module docstring)."""
+        pos = np.asarray(fruit.pos, dtype=float)
+        rng = np.random.default_rng([self.seed, zlib.crc32(fruit.name.encode())])
+        st = _Search(with_target=self.planner.whole_body_checker([fruit], None))
+        axis_verdict: dict[tuple, str] = {}
+        batch: list[tuple] = []
+        chunk = FIRST_CHUNK
+        for cand in self._candidates(fruit, rng):
+            _, _, _, axis, base, _ = cand
+            key = tuple(np.round(axis, 9))
+            pre, contact = pregrasp_and_contact(pos, fruit.radius, axis)
+            if key not in axis_verdict:
+                if self._out_of_reach(pre):
+                    axis_verdict[key] = "pre-grasp beyond the arm's reach from the floor"
+                else:
+                    axis_verdict[key] = self._cup_blocked(pre, contact, axis)
+                if axis_verdict[key]:
+                    st.pruned[axis_verdict[key]] += 1
+            if axis_verdict[key]:
+                continue
+            st.candidates += 1
+            if not self._seed_ok(base, pre, st):
+                st.skipped += 1
+                continue
+            if st.ik_solves + len(batch) >= self.max_ik_solves:
+                st.candidates -= 1
+                st.complete = False
+                break
+            batch.append((*cand, pre, contact))
+            if len(batch) >= chunk:
+                found = self._judge(batch, st)
+                if found is not None:
+                    return self._reachable(fruit, found, st)
+                batch, chunk = [], min(2 * chunk, MAX_CHUNK)
+        found = self._judge(batch, st)
+        if found is not None:
+            return self._reachable(fruit, found, st)
+        return self._unreachable(fruit, st)
+
+    def _judge(self, batch: list[tuple], st: _Search) -> tuple | None:
+        """IK for a batch of candidates at once, then the acceptance tests in candidate order:
+        the first candidate that passes them all as (candidate, q), else None."""
+        if not batch:
+            return None
+        st.ik_solves += len(batch)
+        targets = np.array([c[6] for c in batch])
+        axes = np.array([c[3] for c in batch])
+        seeds = np.array([self.robot.configuration(*c[4], c[5]) for c in batch])
+        qs, residual = self.batch_ik.solve(targets, axes, seeds)
+        solved = residual <= IK_TOLERANCE
+        st.reasons[NO_IK] += int((~solved).sum())
+        # Cheap tests of check_candidate first, for the whole batch (same tests, same order).
+        idx = np.flatnonzero(solved)
+        on_floor = np.array([self.planner.base.base_ok(q[:2]) for q in qs[idx]], dtype=bool)
+        arrive = qs[idx].copy()
+        arrive[:, self.robot.arm_slice] = HOME_ARM_Q
+        free = self.checker.valid(qs[idx]) if len(idx) else np.zeros(0, bool)
+        folded = self.checker.valid(arrive) if len(idx) else np.zeros(0, bool)
+        st.reasons[OFF_FLOOR] += int((~on_floor).sum())
+        st.reasons[IN_COLLISION] += int((on_floor & ~free).sum())
+        st.reasons[FOLDED_IN_COLLISION] += int((on_floor & free & ~folded).sum())
+        verified = []
+        for k in idx[on_floor & free & folded]:
+            _, _, _, axis, _, _, pre, _ = batch[k]
+            res = self.ik.solve(IKTarget(pre, axis=axis), qs[k], mode="whole-body", n_seeds=1)
+            if not res.ok:  # IKSolver has the last word on what a solution is
+                st.reasons[NO_IK] += 1
+                continue
+            qkey = tuple(np.round(res.q, 4))
+            if qkey in st.seen:  # another seed converged to a configuration already judged
+                st.reasons[st.seen[qkey]] += 1
+                continue
+            verified.append((k, res.q, qkey))
+        for k, q, qkey in self._line_survivors(batch, verified, st):
+            level, bearing, tilt, axis, base, arm, pre, contact = batch[k]
+            # The cheap tests first (remembered: check_candidate asks them again for free).
+            arm_why = self._arm_check(q, st)
+            drive_why = "" if arm_why else self._drive_check(q, st)
+            why = f"pre-grasp: {arm_why}" if arm_why else ""
+            why = why or (f"base cannot get there: {drive_why}" if drive_why else "")
+            if why:
+                st.seen[qkey] = reason_class(why)
+                st.reasons[st.seen[qkey]] += 1
+                continue
+            line, why = check_candidate(
+                self.ik,
+                q,
+                contact,
+                axis,
+                self.checker,
+                self.planner.base.base_ok,
+                lambda c: self._drive_check(c, st),
+                lambda c: self._arm_check(c, st),
+            )
+            if line is None:
+                st.seen[qkey] = reason_class(why)
+                st.reasons[st.seen[qkey]] += 1
+                continue
+            return batch[k], q
+        return None
+
+    def _line_survivors(self, batch: list[tuple], verified: list[tuple], st: _Search) -> list:
+        """The verified candidates whose approach line, made by the batched `cartesian_line`,
+        is made and clear of the world (the arm's spheres; check_candidate then judges the
+        survivors in full): the others are counted by why not."""
+        if not verified:
+            return []
+        starts = np.array([q for _, q, _ in verified])
+        ends = np.array([batch[k][7] for k, _, _ in verified])
+        axes = np.array([batch[k][3] for k, _, _ in verified])
+        status, waypoints, points = self.line_ik.lines(starts, ends, axes)
+        made = np.flatnonzero(status == 0)
+        for r in np.flatnonzero(status != 0):
+            why = LINE_IK if status[r] > 0 else LINE_JUMP
+            st.seen[verified[r][2]] = why
+            st.reasons[why] += 1
+        if len(made):
+            a = np.vstack([waypoints[r, : points[r]] for r in made])
+            b = np.vstack([waypoints[r, 1 : points[r] + 1] for r in made])
+            ok = self.checker.arm_vs_world.edges_valid(a, b, DEFAULT_EDGE_RESOLUTION_RAD)
+            ends_at = np.cumsum(points[made])
+            clear = np.array([ok[e - n : e].all() for e, n in zip(ends_at, points[made])])
+            for r in made[~clear]:
+                st.seen[verified[r][2]] = LINE_IN_COLLISION
+                st.reasons[LINE_IN_COLLISION] += 1
+            made = made[clear]
+        return [verified[r] for r in made]
+
+    @staticmethod
+    def _reachable(fruit: Fruit, found: tuple, st: _Search) -> FruitReach:
+        (level, bearing, tilt, axis, *_), q = found
+        return FruitReach(
+            fruit.name,
+            True,
+            {
+                "stance": {
+                    "base": [round(float(v), 4) for v in q[:3]],
+                    "axis": [round(float(v), 4) for v in axis],
+                    "bearing_deg": round(float(np.degrees(bearing)) % 360.0, 2),
+                    "tilt_deg": round(float(np.degrees(tilt)), 2),
+                    "q": [round(float(v), 6) for v in q],
+                    "arm_motion_rad": round(float(np.linalg.norm(q[3:] - HOME_ARM_Q)), 4),
+                },
+                "level": LEVEL_NAMES[level],
+                "axes_pruned": sum(st.pruned.values()),
+                "candidates": st.candidates,
+                "ik_solves": st.ik_solves,
+                "seeds_skipped": st.skipped,
+            },
+        )
+
+    @staticmethod
+    def _unreachable(fruit: Fruit, st: _Search) -> FruitReach:
+        """`reasons` counts candidates by why they failed; `axes_pruned` the approach axes
+        ruled out before IK. The reason given is the commonest of the first, else of the
+        second."""
+        counts = dict(sorted(((k, v) for k, v in st.reasons.items() if v), key=_by_count))
+        axes = dict(sorted(st.pruned.items(), key=_by_count))
+        return FruitReach(
+            fruit.name,
+            False,
+            {
+                "reason": next(iter(counts), next(iter(axes), "no candidate")),
+                "reasons": counts,
+                "axes_pruned": axes,
+                "candidates": st.candidates,
+                "ik_solves": st.ik_solves,
+                "seeds_skipped": st.skipped,
+                "search": "complete" if st.complete else "budget exhausted",
+            },
+        )
+
+    def run(self, fruits: int | None = None) -> list[FruitReach]:
+        """Every ripe fruit of the scene, sorted by name (the first `fruits` of them, as an
+        episode with a fruit cap picks)."""
+        return [self.reach(f) for f in ripe_fruit(self.scene, fruits)]
+
+
+def ripe_fruit(scene: Scene, fruits: int | None = None) -> list[Fruit]:
+    """The ripe fruit sorted by name, the first `fruits` of them if given (an episode's cap)."""
+    out = sorted((f for f in scene.fruit if f.ripe), key=lambda f: f.name)
+    return out if fruits is None else out[:fruits]

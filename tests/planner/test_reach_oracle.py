@@ -1,0 +1,159 @@
+"""The reachability oracle: open-space fruit are reachable, boxed-in and too-high fruit are not
+(with a why), it finds every fruit the fast stance search finds, it repeats itself exactly; its
+compiled IK and approach lines are IKSolver's and cartesian_line's."""
+
+import numpy as np
+import pytest
+
+from planner.pick import reach_oracle
+from planner.pick.cartesian import cartesian_line
+from planner.pick.pick_planner import PickPlanner
+from planner.pick.reach_oracle import BatchIK, ReachOracle, reason_class, ripe_fruit
+from planner.pick.stance import ARM_SEEDS, Stance, check_candidate
+from robots.ik import IKSolver, IKTarget
+from scenes import generators
+from scenes.model import BasePose, FloorBounds, Fruit, Primitive, Scene
+
+
+def _fruit(name: str, pos: tuple[float, float, float]) -> Fruit:
+    return Fruit(name, pos, 0.04, (pos[0], pos[1], pos[2] + 0.05), 10.0)
+
+
+@pytest.fixture(scope="module")
+def toy():
+    """Open floor; one fruit in the open ahead of the robot, one inside a closed box, one 3 m
+    up."""
+    scene = Scene(
+        name="toy",
+        generator="test",
+        seed=0,
+        params=(),
+        floor=FloorBounds(-3.0, 3.0, -3.0, 3.0),
+        base_start=BasePose(-1.0, 0.0, 0.0),
+        primitives=(Primitive("crate", "box", (0.25, 0.25, 0.25), (0.6, 1.6, 1.0), kind="wall"),),
+        fruit=(
+            _fruit("a_open", (0.6, 0.0, 1.0)),
+            _fruit("b_boxed", (0.6, 1.6, 1.0)),
+            _fruit("c_high", (0.6, -1.6, 3.0)),
+        ),
+    )
+    return scene
+
+
+@pytest.fixture(scope="module")
+def toy_oracle(robot, toy):
+    return ReachOracle(robot, toy, seed=0)
+
+
+def test_open_space_fruit_is_reachable(toy, toy_oracle):
+    out = toy_oracle.reach(toy.fruit[0])
+    assert out.reachable and out.name == "a_open"
+    stance = out.why["stance"]
+    assert len(stance["base"]) == 3 and len(stance["q"]) == 9
+    assert np.linalg.norm(stance["axis"]) == pytest.approx(1.0, abs=1e-3)
+    assert out.why["level"] == reach_oracle.LEVEL_NAMES[0]  # the fast search's own candidates
+
+
+def test_boxed_and_high_fruit_are_unreachable_with_why(toy, toy_oracle):
+    boxed = toy_oracle.reach(toy.fruit[1])
+    assert not boxed.reachable and boxed.why["search"] == "complete"
+    assert "collision" in boxed.why["reason"] and boxed.why["axes_pruned"]
+    high = toy_oracle.reach(toy.fruit[2])
+    assert not high.reachable and high.why["ik_solves"] == 0 and high.why["candidates"] == 0
+    assert high.why["reason"] == "pre-grasp beyond the arm's reach from the floor"
+    assert list(high.why["axes_pruned"]) == [high.why["reason"]]
+
+
+def test_run_takes_the_episode_fruit(toy, toy_oracle):
+    assert [f.name for f in ripe_fruit(toy, 2)] == ["a_open", "b_boxed"]
+    assert [r.name for r in toy_oracle.run(fruits=1)] == ["a_open"]
+
+
+@pytest.fixture(scope="module")
+def trellis(robot):
+    scene = generators.generate("trellis", 100)
+    return scene, PickPlanner(robot, scene, "de-astar", 100)
+
+
+def test_oracle_finds_every_fruit_the_stance_search_finds(robot, trellis):
+    scene, planner = trellis
+    q0 = robot.configuration(scene.base_start.x, scene.base_start.y, scene.base_start.yaw)
+    oracle = ReachOracle(robot, scene, seed=100)
+    found = 0
+    for fruit in ripe_fruit(scene)[8:12]:  # tomato_1_0 .. tomato_1_3
+        stance = planner.stance(fruit, q0, list(scene.fruit), np.random.default_rng(0))
+        if isinstance(stance, Stance):
+            found += 1
+            assert oracle.reach(fruit).reachable, fruit.name
+    assert found >= 2
+
+
+def test_same_answers_twice_and_budget_in_ik_solves(robot, trellis):
+    scene, _ = trellis
+    fruit = [f for f in ripe_fruit(scene) if f.name in ("tomato_0_3", "tomato_1_7")]
+    first = [ReachOracle(robot, scene, 100, max_ik_solves=600).reach(f).as_dict() for f in fruit]
+    again = [ReachOracle(robot, scene, 100, max_ik_solves=600).reach(f).as_dict() for f in fruit]
+    assert first == again
+    assert [r["reachable"] for r in first] == [False, True]
+    assert first[0]["why"]["search"] == "budget exhausted"
+    assert 0 < first[0]["why"]["ik_solves"] <= 600
+
+
+def _random_targets(robot, n: int, seed: int):
+    from planner.pick.stance import _axis
+
+    rng = np.random.default_rng(seed)
+    targets, axes, seeds = [], [], []
+    for k in range(n):
+        bearing, tilt = rng.uniform(-np.pi, np.pi), rng.uniform(-1.0, 1.3)
+        axis = _axis(bearing, tilt)
+        xy = np.array([1.0, 0.0]) - rng.uniform(0.4, 1.3) * np.array(
+            [np.cos(bearing + 0.5), np.sin(bearing + 0.5)]
+        )
+        arm = ARM_SEEDS[k % 2] if k % 3 else rng.uniform(-np.pi, np.pi, 6)
+        seeds.append(robot.configuration(xy[0], xy[1], bearing, arm))
+        targets.append(np.array([1.0, 0.0, rng.uniform(0.3, 2.2)]) - 0.14 * axis)
+        axes.append(axis)
+    return np.array(targets), np.array(axes), np.array(seeds)
+
+
+def test_batch_ik_and_lines_are_iksolver_and_cartesian_line(robot):
+    ik = IKSolver(robot, max_iters=40)
+    targets, axes, seeds = _random_targets(robot, 40, 3)
+    qs, residual = BatchIK(robot, 40).solve(targets, axes, seeds)
+    solved = 0
+    for k in range(len(seeds)):
+        ref = ik.solve(IKTarget(targets[k], axis=axes[k]), seeds[k], mode="whole-body", n_seeds=1)
+        assert ref.ok == (residual[k] <= reach_oracle.IK_TOLERANCE)
+        if ref.ok:
+            solved += 1
+            assert np.max(np.abs(ref.q - qs[k])) < 1e-9
+    assert 10 <= solved < len(seeds)
+    ok = residual <= reach_oracle.IK_TOLERANCE
+    ends = targets[ok] + 0.102 * axes[ok]
+    status, waypoints, points = BatchIK(robot).lines(qs[ok], ends, axes[ok])
+    full = IKSolver(robot)
+    for r, (q, end, axis) in enumerate(zip(qs[ok], ends, axes[ok])):
+        line, why = cartesian_line(full, q, end, axis)
+        assert (line is not None) == (status[r] == 0), why
+        if line is not None:
+            assert np.max(np.abs(line - waypoints[r, : points[r] + 1])) < 1e-9
+
+
+def test_batched_reasons_are_check_candidates(robot, toy, toy_oracle):
+    """The reasons the oracle counts for tests it runs on batches itself are the ones
+    check_candidate gives."""
+    ik, checker = toy_oracle.ik, toy_oracle.checker
+    fruit = toy.fruit[0]
+    contact = np.array(fruit.pos) - np.array([0.04, 0.0, 0.0])
+    axis = np.array([1.0, 0.0, 0.0])
+
+    def why(q):
+        return reason_class(
+            check_candidate(ik, q, contact, axis, checker, toy_oracle.planner.base.base_ok)[1]
+        )
+
+    assert why(robot.configuration(10.0, 0.0, 0.0)) == reach_oracle.OFF_FLOOR
+    inside = robot.configuration(0.0, 1.6, 0.0, ARM_SEEDS[0])  # arm reaching into the crate
+    assert not checker.valid(inside[None])[0]
+    assert why(inside) == reach_oracle.IN_COLLISION
