@@ -25,11 +25,11 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sim import cli_eval, cli_grid_bench, cli_mbm_bench, cli_run, cli_scenes
+    from sim import cli_eval, cli_grid_bench, cli_mbm_bench, cli_reach, cli_run, cli_scenes
 
     parser = _OneLineParser(prog="picksim", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
-    for module in (cli_scenes, cli_run, cli_eval, cli_grid_bench, cli_mbm_bench):
+    for module in (cli_scenes, cli_run, cli_reach, cli_eval, cli_grid_bench, cli_mbm_bench):
         module.register(sub)
     return parser
 

@@ -47,6 +47,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--record", choices=RECORD_MODES, default="none", help="which .rrd to keep")
     p.add_argument("--log-rate", type=float, default=DEFAULT_RATE_HZ, help="recording Hz")
     p.add_argument("--resume", action="store_true", help="continue an interrupted evaluation")
+    p.add_argument(
+        "--oracle",
+        action="store_true",
+        help="also run the reachability oracle on each episode's fruit (slow; see picksim reach)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=run)
@@ -75,6 +80,7 @@ def _specs(args: argparse.Namespace, seeds: range, out: Path) -> list[EpisodeSpe
             record=args.record,
             recordings_dir=str(out / "recordings"),
             log_rate_hz=args.log_rate,
+            oracle=getattr(args, "oracle", False),
         )
         for scene, planner, sway, seed in itertools.product(
             args.scene, args.planner, args.sway, seeds
@@ -112,7 +118,7 @@ def _check(args: argparse.Namespace) -> range:
 
 
 def settings_of(args: argparse.Namespace) -> dict:
-    return {
+    out = {
         "settings": {
             "scenes": list(args.scene),
             "seeds": args.seeds,
@@ -128,6 +134,9 @@ def settings_of(args: argparse.Namespace) -> dict:
             "git_revision": provenance.git_revision(),
         },
     }
+    if getattr(args, "oracle", False):  # only when set: earlier folders still --resume
+        out["settings"]["oracle"] = True
+    return out
 
 
 def finish(store: ResultStore, rows: list[dict], settings: dict) -> list[str]:

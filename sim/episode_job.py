@@ -3,6 +3,8 @@
 `picksim run` and `picksim eval` (every backend) go through `run_pick`, so an episode gives the
 same metrics whether it runs alone, in a process pool or as a Ray task. Randomness comes only
 from the spec's seed. The robot model is loaded once per process and reused (it is read-only).
+`run_reach` is the reachability oracle's job (`picksim reach`, and `picksim eval --oracle`, which
+adds its verdict on each fruit of the episode to the episode's metrics).
 """
 
 from __future__ import annotations
@@ -15,9 +17,11 @@ from dataclasses import asdict, dataclass
 from functools import cache
 from pathlib import Path
 
+from planner.pick.reach_oracle import DEFAULT_MAX_IK_SOLVES, ReachOracle, ripe_fruit
 from planner.registry import PLANNERS
 from robots.robot import Robot, load_robot
 from scenes.model import Scene
+from sim import provenance
 from sim.episode_metrics import episode_metrics
 from sim.errors import InputError
 from sim.hold_episode import check_start
@@ -91,6 +95,8 @@ class EpisodeSpec:
     record: str = "none"
     recordings_dir: str | None = None
     log_rate_hz: float = DEFAULT_RATE_HZ
+    oracle: bool = False
+    """Also run the reachability oracle on the episode's fruit (`with_oracle`)."""
 
     @property
     def key(self) -> str:
@@ -123,6 +129,8 @@ def run_episode(spec: EpisodeSpec) -> dict:
         metrics = run_pick(
             spec.scene, spec.seed, spec.planner, spec.fruits, spec.sway, tmp, spec.log_rate_hz
         )
+        if spec.oracle:
+            metrics = with_oracle(metrics, run_reach(spec.scene, spec.seed, spec.fruits))
     except Exception as exc:  # reported per episode: the evaluation goes on
         if tmp is not None:
             tmp.unlink(missing_ok=True)
@@ -137,3 +145,69 @@ def run_episode(spec: EpisodeSpec) -> dict:
         else:
             tmp.unlink(missing_ok=True)
     return {**base, "status": "ok", "metrics": metrics, "recording": recording}
+
+
+def run_reach(
+    scene_arg: str | Scene,
+    seed: int,
+    fruits: int | None = None,
+    max_ik_solves: int = DEFAULT_MAX_IK_SOLVES,
+) -> dict:
+    """The reachability oracle on the ripe fruit an episode with the same fruit cap picks (by
+    name, the first `fruits`), from the scene's start pose: the reach.json dict.
+
+    Raises InputError / SceneError for bad input (unknown scene, start pose in collision)."""
+    t0 = time.perf_counter()
+    scene = scene_arg if isinstance(scene_arg, Scene) else resolve_scene(scene_arg, seed)
+    world = build_world(scene, process_robot())
+    check_start(world, world.new_data())
+    oracle = ReachOracle(process_robot(), scene, seed, max_ik_solves=max_ik_solves)
+    out = []
+    for fruit in ripe_fruit(scene, fruits):
+        t = time.perf_counter()
+        out.append({**oracle.reach(fruit).as_dict(), "wall_time_s": time.perf_counter() - t})
+    wall = time.perf_counter() - t0
+    return {
+        "scene": scene.name,
+        "generator": scene.generator,
+        "seed": seed,
+        "fruits_cap": fruits,
+        "max_ik_solves": max_ik_solves,
+        "fruits_total": len(out),
+        "fruits_reachable": sum(f["reachable"] for f in out),
+        "ik_solves": sum(f["why"]["ik_solves"] for f in out),
+        "fruit": out,
+        "wall_time_s": wall,
+        "oracle_s_per_fruit": sum(f["wall_time_s"] for f in out) / len(out) if out else None,
+        "versions": provenance.versions(),
+        "host": provenance.host(),
+        "git_revision": provenance.git_revision(),
+    }
+
+
+def with_oracle(metrics: dict, reach: dict) -> dict:
+    """The episode's metrics with the oracle's verdict: `oracle_reachable` (and its reason when
+    unreachable) on each fruit record, and the counts in `oracle`: fruit the oracle can reach,
+    those of them the episode found a stance for, and fruit with a stance that the oracle calls
+    unreachable (an upper bound: must be 0)."""
+    verdict = {f["name"]: f for f in reach["fruit"]}
+    fruit = []
+    for rec in metrics.get("fruit", []):
+        v = verdict.get(rec.get("name"))
+        extra = {"oracle_reachable": None if v is None else bool(v["reachable"])}
+        if v is not None and not v["reachable"]:
+            extra["oracle_reason"] = v["why"].get("reason", "")
+        fruit.append({**rec, **extra})
+    judged = [f for f in fruit if f["oracle_reachable"] is not None]
+    summary = {
+        "fruits": len(judged),
+        "fruits_reachable": sum(f["oracle_reachable"] for f in judged),
+        "stance_found": sum(bool(f.get("reachable")) and f["oracle_reachable"] for f in judged),
+        "stance_found_unreachable": sum(
+            bool(f.get("reachable")) and not f["oracle_reachable"] for f in judged
+        ),
+        "picked": sum(bool(f.get("picked")) and f["oracle_reachable"] for f in judged),
+        "ik_solves": reach["ik_solves"],
+        "wall_time_s": reach["wall_time_s"],
+    }
+    return {**metrics, "fruit": fruit, "oracle": summary}

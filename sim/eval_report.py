@@ -7,7 +7,7 @@ import math
 import re
 from collections import Counter
 
-from sim.eval_stats import GroupSummary, PairedDiff, paired, summarise
+from sim.eval_stats import GroupSummary, PairedDiff, paired, summarise, wilson
 
 
 def _pct(x: float) -> str:
@@ -94,6 +94,69 @@ def _paired_table(diffs: list[PairedDiff]) -> list[str]:
     return _table(header, rows)
 
 
+def _oracle_groups(rows: list[dict]) -> dict[tuple, dict]:
+    """Per (scene, sway, planner), over the fruit the oracle judged (`eval --oracle`): counts of
+    oracle-reachable fruit, those picked, those with a stance found (not counting fruit never
+    attempted: the robot could not move), stances found for fruit the oracle calls unreachable,
+    and the oracle's seconds per episode. Fruit records are read defensively (fields may be
+    missing in older results)."""
+    groups: dict[tuple, dict] = {}
+    for r in rows:
+        if r["status"] != "ok":
+            continue
+        judged = [
+            f
+            for f in json.loads(r.get("fruit") or "[]")
+            if isinstance(f, dict) and f.get("oracle_reachable") is not None
+        ]
+        if not judged:
+            continue
+        g = groups.setdefault(
+            (r["scene"], r["sway"], r["planner"]),
+            {"fruits": 0, "reach": 0, "picked": 0, "tried": 0, "found": 0, "bad": 0, "s": []},
+        )
+        for f in judged:
+            ok, found = bool(f["oracle_reachable"]), bool(f.get("reachable"))
+            g["fruits"] += 1
+            g["reach"] += ok
+            g["picked"] += ok and bool(f.get("picked"))
+            g["tried"] += ok and not f.get("not_attempted", False)
+            g["found"] += ok and found and not f.get("not_attempted", False)
+            g["bad"] += found and not ok
+        if r.get("oracle.wall_time_s") is not None:
+            g["s"].append(float(r["oracle.wall_time_s"]))
+    return groups
+
+
+def _oracle_table(rows: list[dict]) -> list[str]:
+    groups = _oracle_groups(rows)
+    out = []
+    for (scene, sway, planner), g in sorted(groups.items()):
+        success = g["picked"] / g["reach"] if g["reach"] else math.nan
+        cover = g["found"] / g["tried"] if g["tried"] else math.nan
+        seconds = sum(g["s"]) / len(g["s"]) if g["s"] else math.nan
+        out.append(
+            [
+                scene,
+                f"{sway:g}",
+                planner,
+                f"{g['reach']}/{g['fruits']}",
+                f"{g['picked']}/{g['reach']}",
+                _pct(success),
+                _ci(wilson(g["picked"], g["reach"])),
+                f"{g['found']}/{g['tried']}",
+                _pct(cover),
+                _ci(wilson(g["found"], g["tried"])),
+                str(g["bad"]),
+                _num(seconds, ".1f"),
+            ]
+        )
+    header = ["scene", "sway m", "planner", "oracle-reachable/all", "picked/oracle-reachable"]
+    header += ["success oracle-reachable", "95% CI", "stance found/oracle-reachable"]
+    header += ["stance coverage", "95% CI", "stance found, oracle unreachable", "oracle s/ep"]
+    return _table(header, out) if out else []
+
+
 def reason_class(reason: str) -> str:
     """A failure reason without its particulars (counts, distances, body names)."""
     text = re.sub(r"\([^)]*\)", "", reason)
@@ -114,6 +177,25 @@ def _reasons(rows: list[dict]) -> list[str]:
                 counts[(r["planner"], reason_class(f["reason"]))] += 1
     rows_out = [[p, reason, str(n)] for (p, reason), n in sorted(counts.items())]
     return _table(["planner", "failure reason", "fruit"], rows_out) if rows_out else ["none"]
+
+
+def _oracle_section(rows: list[dict]) -> list[str]:
+    table = _oracle_table(rows)
+    if not table:
+        return []
+    return [
+        "## Reachability oracle",
+        "",
+        "The oracle (`--oracle`, planner/pick/reach_oracle.py) searches exhaustively for any "
+        "stance passing the stance search's tests against the static world from the start pose "
+        "(other fruit are not obstacles): an upper bound on what the fast search can find. "
+        "Success and stance coverage over the fruit it can reach (Wilson 95%; coverage leaves "
+        "out fruit never attempted). A stance found for a fruit the oracle calls unreachable "
+        "should not happen (0).",
+        "",
+        *table,
+        "",
+    ]
 
 
 def render_report(rows: list[dict], settings: dict, plots: list[str]) -> str:
@@ -138,6 +220,7 @@ def render_report(rows: list[dict], settings: dict, plots: list[str]) -> str:
         "",
         *_success_table(groups),
         "",
+        *_oracle_section(rows),
         "## Cycle time, throughput, planning time, path length",
         "",
         "Cycle time: mean over picked fruit (weighted by picks). Planning: mean seconds per "
