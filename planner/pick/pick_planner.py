@@ -18,7 +18,14 @@ from planner.grid_result import Budget
 from planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
 from planner.pick.base_path import BasePlanner
 from planner.pick.cartesian import cartesian_line
-from planner.pick.stance import Stance, StanceFailure, find_stance
+from planner.pick.stance import (
+    ARM_WEIGHT,
+    Stance,
+    StanceFailure,
+    check_candidate,
+    find_stance,
+    pregrasp_and_contact,
+)
 from planner.problem import PlanProblem, PlanResult
 from planner.registry import make_planner
 from planner.sphere_checker import SphereChecker
@@ -77,6 +84,8 @@ DROP_WIDE_SEEDS = 16
 
 
 CHASSIS_MARGIN_M = 0.01
+WIDE_IK_SOLVES = 600
+"""Budget of the wide stance search (batched IK solves) when the usual candidates fail."""
 CHECKER_CACHE = 8
 """Checkers kept for reuse (least recently used dropped first)."""
 MOUNT_LINKS = ("base_link", "shoulder_link")
@@ -291,8 +300,33 @@ class PickPlanner:
             drive_check,
             arm_check,
         )
+        if isinstance(out, StanceFailure) and WIDE_IK_SOLVES > 0:
+            out = self._wide_stance(fruit, q, hanging, out, checker, drive_check, arm_check)
         self.timer.add("stance", time.perf_counter() - t0)
         return out
+
+    def _wide_stance(self, fruit, q, hanging, failure, checker, drive_check, arm_check):
+        """When the usual candidates all fail: the reachability oracle's search (approach axes
+        over the whole sphere, base seeds on rings, more arm seeds; batched IK and exact
+        pruning) with the hanging fruit as obstacles, from where the robot is, on a budget
+        of WIDE_IK_SOLVES; its stance is judged again by the same tests (`check_candidate`)."""
+        from planner.pick.reach_oracle import ReachOracle  # it builds on this module
+
+        wide = ReachOracle(self.robot, self.scene, self.seed, self, WIDE_IK_SOLVES, hanging, q)
+        found = wide.reach(fruit)
+        tried = failure.candidates_tried + int(found.why.get("candidates", 0))
+        if not found.reachable:
+            return StanceFailure(failure.reason, tried, failure.ik_failures)
+        pos = np.asarray(fruit.pos, dtype=float)
+        _, contact = pregrasp_and_contact(pos, fruit.radius, found.axis)
+        line, why = check_candidate(
+            self.ik, found.q, contact, found.axis, checker, self.base.base_ok, drive_check,
+            arm_check,
+        )  # fmt: skip
+        if line is None:  # cannot happen: the oracle judged it with the same tests
+            return StanceFailure(f"wide search: {why}", tried, failure.ik_failures)
+        arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - HOME_ARM_Q))
+        return Stance(found.q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)
 
     def base_path(self, q: np.ndarray, base_goal: np.ndarray, hanging: list[Fruit]) -> PlanResult:
         t0 = time.perf_counter()

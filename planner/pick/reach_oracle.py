@@ -51,7 +51,7 @@ from __future__ import annotations
 import re
 import zlib
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numba as nb
@@ -133,6 +133,9 @@ class FruitReach:
     name: str
     reachable: bool
     why: dict = field(default_factory=dict)
+    q: np.ndarray | None = None
+    """The stance found (whole-body pre-grasp), exactly (`why` holds it rounded)."""
+    axis: np.ndarray | None = None
 
     def as_dict(self) -> dict:
         return {"name": self.name, "reachable": self.reachable, "why": self.why}
@@ -470,7 +473,12 @@ class ReachOracle:
         seed: int = 0,
         planner: PickPlanner | None = None,
         max_ik_solves: int = DEFAULT_MAX_IK_SOLVES,
+        hanging: Sequence[Fruit] = (),
+        start_q: np.ndarray | None = None,
     ) -> None:
+        """`hanging` fruit are obstacles (none for the oracle: it judges the static world);
+        `start_q` is where the robot is (default: the scene's start pose). With both, and a
+        small `max_ik_solves`, this is the stance search's wide fallback (`wide_stance`)."""
         if max_ik_solves < 1:
             raise ValueError(f"max_ik_solves must be >= 1, got {max_ik_solves}")
         self.robot, self.scene, self.seed = robot, scene, int(seed)
@@ -481,8 +489,15 @@ class ReachOracle:
         self.batch_ik = BatchIK(robot, IK_MAX_ITERS, self.ik.tol)
         self.line_ik = BatchIK(robot, self.ik.max_iters, self.ik.tol)
         b = scene.base_start
-        self.start = robot.configuration(b.x, b.y, b.yaw)
+        self.hanging = list(hanging)
+        self.start = (
+            robot.configuration(b.x, b.y, b.yaw)
+            if start_q is None
+            else np.asarray(start_q, dtype=float).copy()
+        )
         self.checker = self.planner.whole_body_checker([], None)
+        """The world without the target (set per fruit in `reach`); its static obstacles are
+        what the exact pruning uses (a subset of the obstacles: pruning stays exact)."""
         self.env: Environment = self.checker.arm_vs_world.environment
         self.travel = self.planner.base.distance_field(self.start[:2])
         self._labels, self._start_regions = self._floor_regions()
@@ -663,7 +678,9 @@ class ReachOracle:
         """Search for one valid stance for `fruit` (see the module docstring)."""
         pos = np.asarray(fruit.pos, dtype=float)
         rng = np.random.default_rng([self.seed, zlib.crc32(fruit.name.encode())])
-        st = _Search(with_target=self.planner.whole_body_checker([fruit], None))
+        others = [f for f in self.hanging if f.name != fruit.name]
+        self.checker = self.planner.whole_body_checker(others, None)
+        st = _Search(with_target=self.planner.whole_body_checker([*others, fruit], None))
         axis_verdict: dict[tuple, str] = {}
         batch: list[tuple] = []
         chunk = FIRST_CHUNK
@@ -794,7 +811,9 @@ class ReachOracle:
         return FruitReach(
             fruit.name,
             True,
-            {
+            q=np.asarray(q, dtype=float).copy(),
+            axis=np.asarray(axis, dtype=float).copy(),
+            why={
                 "stance": {
                     "base": [round(float(v), 4) for v in q[:3]],
                     "axis": [round(float(v), 4) for v in axis],
