@@ -46,6 +46,9 @@ FREE_SPEED_SCALE = 0.6
 RELEASE_WAIT_S = 0.6
 BACK_OUT_SPEED_RAD_S = 0.5
 """Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
+RETRY_STAGES = ("stance", "base", "pregrasp")
+"""A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
+more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
 TRACKING_TUBE_RAD = 0.05
 """A joint this far from its command (7 mrad is usual) has left the checked path (blocked or
 pushed): the motion stops as at a contact."""
@@ -65,6 +68,9 @@ class FruitOutcome:
     max_penetration_m: float = 0.0
     touched: list[str] = field(default_factory=list)
     replans: int = 0
+    tries: int = 1
+    """2 when the first try failed before the cup touched the fruit (no stance, the base or
+    the arm could not get there) and the fruit was tried again after all the others."""
     peak_stem_force_n: float = 0.0
     detach_force_n: float = 0.0
     cycle_time_s: float = 0.0
@@ -567,9 +573,22 @@ class PickEpisode:
         xy = self.exec.q()[:2]
         return min(remaining, key=lambda f: float(np.hypot(f.pos[0] - xy[0], f.pos[1] - xy[1])))
 
+    def _try(self, fruit: Fruit) -> FruitOutcome:
+        """One pick of `fruit` (arm brought home first), then recovery if it failed."""
+        stuck = self.recover(None) if not self._at_home() else ""
+        if stuck:
+            reason = f"not attempted: the arm could not get home ({stuck})"
+            return FruitOutcome(fruit.name, not_attempted=True, stage="start", reason=reason)
+        outcome = self.pick(fruit)
+        if not outcome.picked and outcome.attempted:
+            self.recover(fruit)
+        return outcome
+
     def run(self) -> list[FruitOutcome]:
-        """Every fruit is tried in turn; no failure ends the episode. A fruit is recorded as
-        `not_attempted` (never as unreachable) only when the arm cannot get home first."""
+        """Every fruit is tried in turn; no failure ends the episode. A fruit that fails before
+        the cup touches it is tried once more after all the others (RETRY_STAGES). A fruit is
+        recorded as `not_attempted` (never as unreachable) only when the arm cannot get home
+        first."""
         remaining = [f for f in self.world.scene.fruit if f.ripe]
         if self.max_fruits is not None:
             remaining = sorted(remaining, key=lambda f: f.name)[: self.max_fruits]
@@ -577,20 +596,23 @@ class PickEpisode:
             self.recorder.log_static()
             self.recorder.step(self.data)
         self._event(f"episode start: {len(remaining)} fruit to pick")
+        retry: list[tuple[Fruit, FruitOutcome, int]] = []
         while remaining:
             fruit = self.next_fruit(remaining)
             remaining.remove(fruit)
-            stuck = self.recover(None) if not self._at_home() else ""
-            if stuck:
-                reason = f"not attempted: the arm could not get home ({stuck})"
-                self.outcomes.append(
-                    FruitOutcome(fruit.name, not_attempted=True, stage="start", reason=reason)
-                )
+            outcome = self._try(fruit)
+            if outcome.stage in RETRY_STAGES and not outcome.picked:
+                retry.append((fruit, outcome, len(self.in_bin)))
+                self._event(f"{fruit.name}: deferred, tried again after the others")
                 continue
-            outcome = self.pick(fruit)
             self.outcomes.append(outcome)
-            if not outcome.picked and outcome.attempted:
-                self.recover(fruit)
+        for fruit, first, picked_before in retry:
+            if len(self.in_bin) == picked_before and first.stage == "stance":
+                self.outcomes.append(first)  # nothing was picked since: no obstacle has gone
+                continue
+            outcome = self._try(fruit)
+            outcome.tries = 2
+            self.outcomes.append(outcome)
         self.contacts.new_attempt()
         self._event("episode end")
         return self.outcomes
