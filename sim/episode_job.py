@@ -208,6 +208,11 @@ def with_oracle(metrics: dict, reach: dict) -> dict:
         ),
         "picked": sum(bool(f.get("picked")) and f["oracle_reachable"] for f in judged),
         "ik_solves": reach["ik_solves"],
-        "wall_time_s": reach["wall_time_s"],
     }
-    return {**metrics, "fruit": fruit, "oracle": summary}
+    # the oracle's wall time is a timing (TIMING_KEYS): kept apart from what must repeat
+    return {
+        **metrics,
+        "fruit": fruit,
+        "oracle": summary,
+        "oracle_wall_time_s": reach["wall_time_s"],
+    }

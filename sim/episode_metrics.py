@@ -78,5 +78,12 @@ def episode_metrics(episode, sim_time_s: float, wall_time_s: float, tcp_path_m: 
     }
 
 
-TIMING_KEYS = ("wall_time_s", "real_time_factor", "planning_time_s", "host", "git_revision")
+TIMING_KEYS = (
+    "wall_time_s",
+    "real_time_factor",
+    "planning_time_s",
+    "oracle_wall_time_s",
+    "host",
+    "git_revision",
+)
 """Metrics that vary between identical runs (everything else must repeat exactly by seed)."""

@@ -123,8 +123,8 @@ def _oracle_groups(rows: list[dict]) -> dict[tuple, dict]:
             g["tried"] += ok and not f.get("not_attempted", False)
             g["found"] += ok and found and not f.get("not_attempted", False)
             g["bad"] += found and not ok
-        if r.get("oracle.wall_time_s") is not None:
-            g["s"].append(float(r["oracle.wall_time_s"]))
+        if r.get("oracle_wall_time_s") is not None:
+            g["s"].append(float(r["oracle_wall_time_s"]))
     return groups
 
 
