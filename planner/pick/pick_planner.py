@@ -88,6 +88,13 @@ WIDE_IK_SOLVES = 600
 """Budget of the wide stance search (batched IK solves) when the usual candidates fail."""
 CHECKER_CACHE = 8
 """Checkers kept for reuse (least recently used dropped first)."""
+SELF_PAD_M = 0.02
+PADDED_PAIRS = (
+    ("tool", "forearm_link"),
+    ("tool", "upper_arm_link"),
+    ("wrist_2_link", "upper_arm_link"),
+)
+"""(grown, as is) link pairs checked with the first link's spheres grown by SELF_PAD_M."""
 MOUNT_LINKS = ("base_link", "shoulder_link")
 """Links of the arm that sit on the pedestal."""
 """Checkers kept for reuse (least recently used dropped first)."""
@@ -219,9 +226,27 @@ class PickPlanner:
                     self.robot, spheres, world, active_joints=arm, base_q=full
                 ),
                 self._pedestal_checker(spheres, full),
+                self._self_pad_checker(spheres, full),
             )
 
         return self._cached(key, build)
+
+    def _self_pad_checker(self, spheres: dict, q: np.ndarray) -> SphereChecker:
+        """The self pairs where MuJoCo's convex hulls reach past the spheres (the tool and the
+        cup folded against the forearm or upper arm: up to 16 mm in 20,000 random poses), with
+        the near side's spheres grown by SELF_PAD_M; every other pair is the main checker's."""
+        arm = np.arange(self.robot.nq)[self.robot.arm_slice]
+        links = {
+            k: v for k, v in spheres.items() if k in {a for pair in PADDED_PAIRS for a in pair}
+        }
+        padded = {a for a, _ in PADDED_PAIRS}
+        table = {k: (c, r + SELF_PAD_M) if k in padded else (c, r) for k, (c, r) in links.items()}
+        robot = sphere_robot_from_robot(self.robot, table, arm, q)
+        names = list(table)
+        keep = {frozenset(p) for p in PADDED_PAIRS}
+        every = frozenset(frozenset((a, b)) for a in names for b in names if a != b) - keep
+        robot = dataclasses.replace(robot, excluded=every)
+        return SphereChecker(robot, environment_from_primitives([]))
 
     def _pedestal_checker(self, spheres: dict, q: np.ndarray) -> SphereChecker:
         """The arm's spheres beyond the mount links (and a payload) against the pedestal at
@@ -246,6 +271,7 @@ class PickPlanner:
                     self.robot, self._arm_spheres, chassis_primitives(origin), arm, origin
                 ),
                 self._pedestal_checker(self._arm_spheres, origin),
+                self._self_pad_checker(self._arm_spheres, origin),
             )
         return bool(self._chassis.valid(np.asarray(q)[self.robot.arm_slice][None])[0])
 

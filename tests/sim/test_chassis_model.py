@@ -58,3 +58,36 @@ def test_every_pose_mujoco_finds_touching_the_body_is_rejected(setup):
             missed += planner.chassis_clear(q)
     assert touching > 50  # the sweep really reaches the body
     assert missed == 0
+
+
+def _self_touch(world, data) -> bool:
+    """MuJoCo finds two arm links (chassis, pedestal and bin aside) touching."""
+    model = world.model
+    for c in data.contact[: data.ncon]:
+        names = {model.geom(c.geom1).name, model.geom(c.geom2).name}
+        bodies = {model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]}
+        if c.dist <= 0 and not names & BODY_PARTS and bodies <= world.robot_body_ids:
+            return True
+    return False
+
+
+def test_every_pose_mujoco_finds_self_colliding_is_rejected(setup):
+    # Regression (shelf seed 700): the tool folded against the forearm, MuJoCo's convex hulls
+    # touched while the spheres kept 2.2 mm apart (up to 16 mm in random poses).
+    robot, world, planner = setup
+    data = world.new_data()
+    rng = np.random.default_rng(3)
+    arm = robot.arm_slice
+    lo, hi = robot.limits.lower[arm], robot.limits.upper[arm]
+    touching = missed = 0
+    for _ in range(4000):
+        q = robot.configuration(
+            0.0, 0.0, 0.0, rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
+        )
+        data.qpos[world.qpos_adr] = q
+        mujoco.mj_forward(world.model, data)
+        if _self_touch(world, data):
+            touching += 1
+            missed += planner.chassis_clear(q)
+    assert touching > 100
+    assert missed == 0
