@@ -54,6 +54,11 @@ class AllOf:
         return self.checkers[0].dof
 
     @property
+    def environment(self):
+        """The first checker's obstacles (where it has them)."""
+        return self.checkers[0].environment
+
+    @property
     def lower(self) -> np.ndarray:
         return self.checkers[0].lower
 

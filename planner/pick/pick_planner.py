@@ -88,6 +88,12 @@ WIDE_IK_SOLVES = 600
 """Budget of the wide stance search (batched IK solves) when the usual candidates fail."""
 CHECKER_CACHE = 8
 """Checkers kept for reuse (least recently used dropped first)."""
+FLOOR_BEYOND_M = 2.0
+"""The ground slab reaches this far past the drivable floor (the arm reaches past its edge)."""
+HULL_PADDED_LINKS = ("upper_arm_link", "forearm_link")
+HULL_PAD_M = 0.018
+"""The convex hulls of these links reach 30.5 and 29.7 mm past their spheres (hull faces
+sampled against the sphere model); OBSTACLE_MARGIN_M covers 15 mm of that."""
 SELF_PAD_M = 0.02
 PADDED_PAIRS = (
     ("tool", "forearm_link"),
@@ -158,6 +164,15 @@ class PickPlanner:
             for b in scene.bins
         ]
         self._queries = 0
+        f = scene.floor
+        self._floor = Primitive(
+            "floor",
+            "box",
+            ((f.xmax - f.xmin) / 2 + FLOOR_BEYOND_M, (f.ymax - f.ymin) / 2 + FLOOR_BEYOND_M, 0.05),
+            ((f.xmin + f.xmax) / 2, (f.ymin + f.ymax) / 2, -0.05),
+            kind="wall",
+        )
+        """The ground as a slab under z = 0 (MuJoCo's floor plane): the cup must not dig in."""
         self._chassis: AllOf | None = None
         self._checkers: dict[tuple, object] = {}
         self.safety_net_hits = 0
@@ -167,7 +182,7 @@ class PickPlanner:
 
     def _obstacles(self, hanging: list[Fruit], target: Fruit | None) -> list[Primitive]:
         others = [fruit_obstacle(f) for f in hanging if target is None or f.name != target.name]
-        world = [*self.scene.primitives, *self._bins, *others]
+        world = [*self.scene.primitives, *self._bins, self._floor, *others]
         return [inflated(p, OBSTACLE_MARGIN_M) for p in world]
 
     def _cached(self, key: tuple, build):
@@ -195,7 +210,10 @@ class PickPlanner:
     def _whole_body_checker(self, hanging: list[Fruit], target: Fruit | None):
         world = self._obstacles(hanging, target)
         return WholeBodyChecker(
-            SphereChecker.from_robot(self.robot, self._arm_spheres, world),
+            AllOf(
+                SphereChecker.from_robot(self.robot, self._arm_spheres, world),
+                self._hull_pad_checker(self._arm_spheres, world, None, None),
+            ),
             FootprintChecker(
                 self.scene, [f for f in hanging if target is None or f.name != target.name]
             ),
@@ -227,9 +245,22 @@ class PickPlanner:
                 ),
                 self._pedestal_checker(spheres, full),
                 self._self_pad_checker(spheres, full),
+                self._hull_pad_checker(spheres, self._obstacles(hanging, target), arm, full),
             )
 
         return self._cached(key, build)
+
+    def _hull_pad_checker(self, spheres: dict, world: list[Primitive], active, q) -> SphereChecker:
+        """The long links whose convex hulls (what MuJoCo collides) bulge up to 30 mm past
+        their spheres, between the motors, where the mesh is concave: their spheres grown by
+        HULL_PAD_M against the world's obstacles (grown by OBSTACLE_MARGIN_M already); self
+        pairs are the main checker's."""
+        links = {k: (c, r + HULL_PAD_M) for k, (c, r) in spheres.items() if k in HULL_PADDED_LINKS}
+        robot = sphere_robot_from_robot(self.robot, links, active, q)
+        names = list(links)
+        every = frozenset(frozenset((a, b)) for a in names for b in names if a != b)
+        robot = dataclasses.replace(robot, excluded=every)
+        return SphereChecker(robot, environment_from_primitives(world))
 
     def _self_pad_checker(self, spheres: dict, q: np.ndarray) -> SphereChecker:
         """The self pairs where MuJoCo's convex hulls reach past the spheres (the tool and the
