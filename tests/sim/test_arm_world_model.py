@@ -10,7 +10,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from planner.pick import pick_planner
 from planner.pick.pick_planner import PickPlanner
 from robots.robot import load_robot
 from scenes.generators import generate
