@@ -16,7 +16,7 @@ a line that does not pass stops the motion.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -48,8 +48,6 @@ class LineResult:
     executed: np.ndarray
     stopped_by: str = ""
     replans: int = 0
-    paths: list[np.ndarray] = field(default_factory=list)
-    """Every path followed (the first, then each re-aimed one)."""
 
 
 def _smoothstep(x: float) -> float:
@@ -75,9 +73,6 @@ class _Arc:
         w = 0.0 if span <= 0 else (d - self.cum[k]) / span
         return (1 - w) * self.path[k] + w * self.path[k + 1]
 
-    def fraction_at_index(self, k: int) -> float:
-        return float(self.cum[k] / self.length) if self.length > 0 else 1.0
-
 
 def follow_path(
     ex: Executor,
@@ -100,7 +95,6 @@ def follow_path(
     dt = world.model.opt.timestep
     per_tick = max(1, int(round(CONTROL_PERIOD_S / dt)))
     arc = _Arc(path)
-    paths = [arc.path]
     t0 = float(data.time)
     executed = [arc.at(start)[arm]]
     replans, s0, s1, dur = 0, start, end, max(duration_s, dt)
@@ -127,9 +121,7 @@ def follow_path(
             ex.command(ex.q(), np.zeros(world.robot.nq))
             executed.append(q_cmd[arm].copy())
             done = s0 + (s1 - s0) * frac
-            return LineResult(
-                False, float(data.time) - t0, done, np.array(executed), why, replans, paths
-            )
+            return LineResult(False, float(data.time) - t0, done, np.array(executed), why, replans)
         if retarget is not None and k % per_tick == 0 and k < n_move:
             new = retarget(q_cmd)
             if isinstance(new, str):
@@ -137,18 +129,17 @@ def follow_path(
                 executed.append(q_cmd[arm].copy())
                 done = s0 + (s1 - s0) * frac
                 return LineResult(
-                    False, float(data.time) - t0, done, np.array(executed), new, replans, paths
+                    False, float(data.time) - t0, done, np.array(executed), new, replans
                 )
             if new is not None:
                 replans += 1
                 arc = _Arc(new)
-                paths.append(arc.path)
                 left = max(dur - t_local, 4 * CONTROL_PERIOD_S)
                 dur, s0, s1, k = left, 0.0, 1.0, 0
                 n_move = int(np.ceil(dur / dt))
                 n_total = n_move + int(round(settle_s / dt))
     executed.append(q_cmd[arm].copy())
-    return LineResult(True, float(data.time) - t0, s1, np.array(executed), "", replans, paths)
+    return LineResult(True, float(data.time) - t0, s1, np.array(executed), "", replans)
 
 
 def line_duration(distance_m: float, speed_mps: float) -> float:

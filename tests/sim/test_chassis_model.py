@@ -40,22 +40,29 @@ def _touches_body(world, data) -> bool:
     return False
 
 
-def test_every_pose_mujoco_finds_touching_the_body_is_rejected(setup):
+def _sweep(setup, touches, seed: int, n: int) -> tuple[int, int]:
+    """Random arm poses (base at the origin): how many MuJoCo finds `touches`, and how many of
+    those the planner's arm test (`chassis_clear`) lets through."""
     robot, world, planner = setup
     data = world.new_data()
-    rng = np.random.default_rng(7)
+    rng = np.random.default_rng(seed)
     arm = robot.arm_slice
     lo, hi = robot.limits.lower[arm], robot.limits.upper[arm]
     touching = missed = 0
-    for _ in range(3000):
+    for _ in range(n):
         q = robot.configuration(
             0.0, 0.0, 0.0, rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
         )
         data.qpos[world.qpos_adr] = q
         mujoco.mj_forward(world.model, data)
-        if _touches_body(world, data):
+        if touches(world, data):
             touching += 1
             missed += planner.chassis_clear(q)
+    return touching, missed
+
+
+def test_every_pose_mujoco_finds_touching_the_body_is_rejected(setup):
+    touching, missed = _sweep(setup, _touches_body, 7, 3000)
     assert touching > 50  # the sweep really reaches the body
     assert missed == 0
 
@@ -74,20 +81,6 @@ def _self_touch(world, data) -> bool:
 def test_every_pose_mujoco_finds_self_colliding_is_rejected(setup):
     # Regression (shelf seed 700): the tool folded against the forearm, MuJoCo's convex hulls
     # touched while the spheres kept 2.2 mm apart (up to 16 mm in random poses).
-    robot, world, planner = setup
-    data = world.new_data()
-    rng = np.random.default_rng(3)
-    arm = robot.arm_slice
-    lo, hi = robot.limits.lower[arm], robot.limits.upper[arm]
-    touching = missed = 0
-    for _ in range(4000):
-        q = robot.configuration(
-            0.0, 0.0, 0.0, rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi))
-        )
-        data.qpos[world.qpos_adr] = q
-        mujoco.mj_forward(world.model, data)
-        if _self_touch(world, data):
-            touching += 1
-            missed += planner.chassis_clear(q)
+    touching, missed = _sweep(setup, _self_touch, 3, 4000)
     assert touching > 100
     assert missed == 0
