@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.path import path_length
+from planner.pick.drop import BinFruit
 from planner.pick.pick_planner import Payload, PickPlanner
 from planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
 from planner.timing import Trajectory, time_parametrize
@@ -452,7 +453,7 @@ class PickEpisode:
             return self._fail(out, reason)
         out.stage = "drop"
         drop = self.planner.drop_configuration(
-            self.exec.q(), self.others(), fruit, self.rng, payload
+            self.exec.q(), self.others(), fruit, self.rng, payload, self._bin_contents()
         )
         if drop is None:  # recover() lets go of the fruit and waits for it to fall
             self.ik_failures += 1
@@ -550,13 +551,24 @@ class PickEpisode:
             self.data.eq_active[eq] = 0
             self._event(f"{fruit.name}: suction off")
 
-    def _in_bin(self, fruit: Fruit) -> bool:
-        center, half = parts.bin_inner_box()
-        body = self.world.model.body(f"fruit/{fruit.name}").id
+    def _in_base_frame(self, name: str) -> np.ndarray:
+        """Where fruit `name` is, in the `mobile_base` frame."""
+        body = self.world.model.body(f"fruit/{name}").id
         base = self.world.model.body("mobile_base").id
         rot = self.data.xmat[base].reshape(3, 3)
-        local = rot.T @ (self.data.xpos[body] - self.data.xpos[base])
+        return rot.T @ (self.data.xpos[body] - self.data.xpos[base])
+
+    def _in_bin(self, fruit: Fruit) -> bool:
+        center, half = parts.bin_inner_box()
+        local = self._in_base_frame(fruit.name)
         return bool(np.all(np.abs(local - np.array(center)) <= np.array(half) + 1e-3))
+
+    def _bin_contents(self) -> list[BinFruit]:
+        """The fruit lying in the bin now (as a camera over it would see them)."""
+        radius = {f.name: f.radius for f in self.world.scene.fruit}
+        return [
+            BinFruit(tuple(self._in_base_frame(n).tolist()), radius[n]) for n in sorted(self.in_bin)
+        ]
 
     def _fail(self, out: FruitOutcome, reason: str, tally_done: bool = False) -> FruitOutcome:
         if not tally_done:

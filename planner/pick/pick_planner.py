@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from planner.grid_result import Budget
 from planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
 from planner.pick.base_path import BasePlanner
 from planner.pick.cartesian import cartesian_line
+from planner.pick.drop import BinFruit, drop_configuration
 from planner.pick.stance import (
     ARM_WEIGHT,
     Stance,
@@ -32,7 +34,7 @@ from planner.sphere_checker import SphereChecker
 from planner.sphere_robot import sphere_robot_from_robot
 from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf
 from robots import parts
-from robots.ik import IKSolver, IKTarget
+from robots.ik import IKSolver
 from robots.robot import HOME_ARM_Q, Robot
 from robots.sphere_model import load_sphere_model
 from scenes.model import Fruit, Primitive, Scene
@@ -74,13 +76,6 @@ def inflated(p: Primitive, margin: float) -> Primitive:
     else:
         size = (p.size[0] + margin, *(h + margin for h in p.size[1:]))
     return dataclasses.replace(p, size=size)
-
-
-COLUMN_CLEARANCE_M = 0.01
-DROP_HEIGHTS_M = (0.2, 0.3, 0.4)
-"""TCP heights above the bin's rim tried, lowest first, when releasing a fruit."""
-DROP_WIDE_SEEDS = 16
-"""Random IK seeds per height when the usual drop seeds give no free pose."""
 
 
 CHASSIS_MARGIN_M = 0.01
@@ -457,62 +452,10 @@ class PickPlanner:
         fruit: Fruit,
         rng: np.random.Generator,
         payload: Payload | None = None,
+        contents: Sequence[BinFruit] = (),
     ) -> np.ndarray | None:
-        """Arm joints holding the fruit over the base's bin, cup pointing down, such that the
-        arm is collision-free AND clear of the fruit's fall: a vertical column from under the
-        fruit down to the bin's rim is an obstacle too (an arm folded under the drop point would
-        catch the fruit); so is the `payload`, the fruit in the cup. The lowest of DROP_HEIGHTS_M
-        (above the rim) that works is taken."""
-        center, half = parts.bin_inner_box()
-        c, s = np.cos(q[2]), np.sin(q[2])
-        xy = q[:2] + np.array([c * center[0] - s * center[1], s * center[0] + c * center[1]])
-        # The column stops above the base's own spheres (they cover the bin's walls), which a
-        # column reaching into them would hit in every configuration.
-        base_top = self.spheres.centers["mobile_base"][:, 2] + self.spheres.radii["mobile_base"]
-        floor_z = max(center[2] + half[2], float(base_top.max())) + COLUMN_CLEARANCE_M
-        # Facing backwards (pan turned by pi), the bin behind the mount is an easy reach.
-        seeds = [
-            self.robot.configuration(q[0], q[1], q[2], HOME_ARM_Q + [pan, 0, 0, 0, 0, 0])
-            for pan in (np.pi, -np.pi, 0.0)
-        ]
-        hold = fruit.radius + 0.002  # TCP to fruit centre while held
-        down = np.array([0.0, 0.0, -1.0])
-        checks = []
-        for height in DROP_HEIGHTS_M:
-            tcp = np.array([xy[0], xy[1], center[2] + half[2] + height + 2 * hold])
-            top = tcp[2] - hold - fruit.radius - 0.01
-            column = Primitive(
-                "drop_column",
-                "cylinder",
-                (fruit.radius + 0.01, (top - floor_z) / 2),
-                (xy[0], xy[1], (top + floor_z) / 2),
-                kind="fruit",
-            )
-            checker = self.arm_checker(q, hanging, None, (column,), payload)
-            checks.append((tcp, checker))
-            for seed in seeds:
-                res = self.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=4)
-                arm = res.q[self.robot.arm_slice]
-                if res.ok and checker.valid(arm[None])[0]:
-                    return arm
-        # From the usual seeds IK keeps landing on the same one or two arm shapes (over the
-        # shoulder, or reaching across the drop point); under a low branch both can fail while
-        # other branches of the IK (elbow down, wrist flipped) are free. Seed widely, and of
-        # what is free at the lowest height take the pose nearest to where the arm is (2-norm:
-        # the far ones are the ones the arm planner fails to reach in its budget).
-        here = q[self.robot.arm_slice]
-        for tcp, checker in checks:
-            found = []
-            for _ in range(DROP_WIDE_SEEDS):
-                seed = q.copy()
-                seed[self.robot.arm_slice] = rng.uniform(-np.pi, np.pi, 6)
-                res = self.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=1)
-                arm = res.q[self.robot.arm_slice]
-                if res.ok and checker.valid(arm[None])[0]:
-                    found.append(arm)
-            if found:
-                return min(found, key=lambda a: float(np.linalg.norm(a - here)))
-        return None
+        """Arm joints holding the fruit over the lowest free spot of the bin (`drop`)."""
+        return drop_configuration(self, q, hanging, fruit, rng, payload, contents)
 
     @property
     def home(self) -> np.ndarray:

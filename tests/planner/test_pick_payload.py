@@ -5,7 +5,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from planner.pick import pick_planner
+from planner.pick import drop as drop_module
 from planner.pick.pick_planner import PAYLOAD_MARGIN_M, Payload, PickPlanner
 from robots import parts
 from scenes import generators
@@ -69,7 +69,7 @@ def test_drop_pose_found_under_a_low_branch(robot, under_a_branch, monkeypatch):
     (the fruit used to be let go next to the base, which then could not drive away)."""
     planner, fruit, hanging, payload = under_a_branch
     q = SEED_35_AFTER_PULL
-    monkeypatch.setattr(pick_planner, "DROP_WIDE_SEEDS", 0)
+    monkeypatch.setattr(drop_module, "DROP_WIDE_SEEDS", 0)
     rng = np.random.default_rng(0)
     assert planner.drop_configuration(q, hanging, fruit, rng, payload) is None
     monkeypatch.undo()

@@ -1,0 +1,143 @@
+"""Where to let go of a picked fruit: a spot over the base's bin, and the arm holding it there.
+
+Fruit released over the middle of the bin land on each other: measured in MuJoCo (16 fruit of
+one scene dropped one by one at the bin's centre from 0.2 m over the rim), orchard seeds 1005
+and 1013 kept only 9 and 10 of 16, the rest stacked into a balancing tower above the rim or
+bounced out (over the front wall, where a fruit wedges against the arm's pedestal). Dropped at
+the lowest spot of the pile instead (`drop_spots`), all 16 landed on seeds 1005, 1013, 1022
+and 1030 from 0.08 and 0.2 m. The pile is what the bin holds now (`BinFruit`: where each fruit
+lies, in the base frame, as a camera over the bin would see it).
+
+May import planner, robots and scenes; never mujoco or rerun.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from robots import parts
+from robots.ik import IKTarget
+from scenes.model import Fruit, Primitive
+
+if TYPE_CHECKING:
+    from planner.pick.pick_planner import Payload, PickPlanner
+
+COLUMN_CLEARANCE_M = 0.01
+DROP_HEIGHTS_M = (0.2, 0.3, 0.4)
+"""TCP heights above the bin's rim tried, lowest first, when releasing a fruit."""
+DROP_WIDE_SEEDS = 16
+"""Random IK seeds per height when the usual drop seeds give no free pose."""
+SPOTS_PER_SIDE = 3
+"""The bin's floor is split into SPOTS_PER_SIDE x SPOTS_PER_SIDE drop spots."""
+DROP_SPOTS_TRIED = 3
+"""Spots tried, lowest pile first, before the drop is given up."""
+
+
+@dataclass(frozen=True)
+class BinFruit:
+    """A fruit lying in the bin: its centre in the `mobile_base` frame and its radius."""
+
+    center: tuple[float, float, float]
+    radius: float
+
+
+def drop_spots(radius: float, contents: Sequence[BinFruit] = ()) -> list[np.ndarray]:
+    """Drop spots (x, y in the `mobile_base` frame) over the bin for a fruit of `radius`, where
+    it would come to rest lowest first (on the floor, or on the fruit already there: the height
+    at which a falling sphere first touches one), ties nearest the bin's centre first."""
+    center, half = parts.bin_inner_box()
+    floor = center[2] - half[2]
+    spots = []
+    for gx in np.linspace(-half[0] + radius, half[0] - radius, SPOTS_PER_SIDE):
+        for gy in np.linspace(-half[1] + radius, half[1] - radius, SPOTS_PER_SIDE):
+            xy = np.array([center[0] + gx, center[1] + gy])
+            rest = floor + radius
+            for f in contents:
+                reach = radius + f.radius
+                d2 = float(np.sum((np.asarray(f.center[:2]) - xy) ** 2))
+                if d2 < reach * reach:
+                    rest = max(rest, f.center[2] + float(np.sqrt(reach * reach - d2)))
+            spots.append(((round(rest, 4), round(float(np.hypot(gx, gy)), 4)), xy))
+    spots.sort(key=lambda s: s[0])
+    return [xy for _, xy in spots]
+
+
+def drop_configuration(
+    planner: PickPlanner,
+    q: np.ndarray,
+    hanging: list[Fruit],
+    fruit: Fruit,
+    rng: np.random.Generator,
+    payload: Payload | None = None,
+    contents: Sequence[BinFruit] = (),
+) -> np.ndarray | None:
+    """Arm joints holding the fruit over a spot of the base's bin, cup pointing down, such that
+    the arm is collision-free AND clear of the fruit's fall: a vertical column from under the
+    fruit down to the bin's rim is an obstacle too (an arm folded under the drop point would
+    catch the fruit); so is the `payload`, the fruit in the cup. Spots are tried lowest pile
+    first (`drop_spots`), at each the lowest of DROP_HEIGHTS_M (above the rim) that works."""
+    for spot in drop_spots(fruit.radius, contents)[:DROP_SPOTS_TRIED]:
+        arm = _drop_at(planner, q, hanging, fruit, rng, payload, spot)
+        if arm is not None:
+            return arm
+    return None
+
+
+def _drop_at(planner, q, hanging, fruit, rng, payload, spot) -> np.ndarray | None:
+    robot = planner.robot
+    center, half = parts.bin_inner_box()
+    c, s = np.cos(q[2]), np.sin(q[2])
+    xy = q[:2] + np.array([c * spot[0] - s * spot[1], s * spot[0] + c * spot[1]])
+    # The column stops above the base's own spheres (they cover the bin's walls), which a
+    # column reaching into them would hit in every configuration.
+    spheres = planner.spheres
+    base_top = spheres.centers["mobile_base"][:, 2] + spheres.radii["mobile_base"]
+    floor_z = max(center[2] + half[2], float(base_top.max())) + COLUMN_CLEARANCE_M
+    # Facing backwards (pan turned by pi), the bin behind the mount is an easy reach.
+    home = planner.home
+    seeds = [
+        robot.configuration(q[0], q[1], q[2], home + [pan, 0, 0, 0, 0, 0])
+        for pan in (np.pi, -np.pi, 0.0)
+    ]
+    hold = fruit.radius + 0.002  # TCP to fruit centre while held
+    down = np.array([0.0, 0.0, -1.0])
+    checks = []
+    for height in DROP_HEIGHTS_M:
+        tcp = np.array([xy[0], xy[1], center[2] + half[2] + height + 2 * hold])
+        top = tcp[2] - hold - fruit.radius - 0.01
+        column = Primitive(
+            "drop_column",
+            "cylinder",
+            (fruit.radius + 0.01, (top - floor_z) / 2),
+            (xy[0], xy[1], (top + floor_z) / 2),
+            kind="fruit",
+        )
+        checker = planner.arm_checker(q, hanging, None, (column,), payload)
+        checks.append((tcp, checker))
+        for seed in seeds:
+            res = planner.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=4)
+            arm = res.q[robot.arm_slice]
+            if res.ok and checker.valid(arm[None])[0]:
+                return arm
+    # From the usual seeds IK keeps landing on the same one or two arm shapes (over the
+    # shoulder, or reaching across the drop point); under a low branch both can fail while
+    # other branches of the IK (elbow down, wrist flipped) are free. Seed widely, and of
+    # what is free at the lowest height take the pose nearest to where the arm is (2-norm:
+    # the far ones are the ones the arm planner fails to reach in its budget).
+    here = q[robot.arm_slice]
+    for tcp, checker in checks:
+        found = []
+        for _ in range(DROP_WIDE_SEEDS):
+            seed = q.copy()
+            seed[robot.arm_slice] = rng.uniform(-np.pi, np.pi, 6)
+            res = planner.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=1)
+            arm = res.q[robot.arm_slice]
+            if res.ok and checker.valid(arm[None])[0]:
+                found.append(arm)
+        if found:
+            return min(found, key=lambda a: float(np.linalg.norm(a - here)))
+    return None
