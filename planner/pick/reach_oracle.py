@@ -90,15 +90,20 @@ LEVEL_SEEDS: tuple[tuple[tuple[float, float, float], ...], ...] = (
      (0.8, 0.0, -40.0)),
 )  # fmt: skip
 """Base seeds (radius, side, yaw) of levels 1 and 2; level 3 takes the rest of the rings."""
-EXTRA_ARM_SEEDS = 4
+EXTRA_ARM_SEEDS = 64
+"""Random arm seeds of level 4. Valid basins can be rare: on shelf seed 1045 (orange_0_0_1),
+600 uniform arm seeds at the three back-offs of one axis gave 2 valid stances at a bearing of
+112.5 deg, 1 at 90 and 0 at 101.25 and 106.9, where an episode's fast search had found one with
+its random IK seed; with 4 extra seeds the oracle called the fruit unreachable, with 64 it finds
+it (and the oracle's time over the scene's 16 fruit did not grow: 5.8 s with 4, 5.2 s with 64)."""
 EXTRA_SEED_BASES = ((0.8, 0.0, 0.0), (0.65, 0.0, 0.0), (1.0, 0.0, 0.0))
 """Base seeds tried with the extra arm seeds (level 4)."""
 IK_MAX_ITERS = 40
 """Iterations per IK solve (the stance search allows 150): from a seed in the right basin IK
 converges in about 10; a seed that needs more is usually in none, and the next seed is cheaper.
 The acceptance tolerance is the stance search's."""
-DEFAULT_MAX_IK_SOLVES = 40000
-"""More than the whole search space of a fruit (about 28,000 candidates): by default the search
+DEFAULT_MAX_IK_SOLVES = 60000
+"""More than the whole search space of a fruit (about 52,000 candidates): by default the search
 is exhaustive; a smaller budget trades completeness for time."""
 IK_TOLERANCE = 1e-4
 """IKSolver.solve's default acceptance tolerance (what the stance search uses)."""

@@ -88,6 +88,17 @@ def test_oracle_finds_every_fruit_the_stance_search_finds(robot, trellis):
     assert found >= 2
 
 
+def test_a_rare_basin_that_an_episode_found_is_found(robot):
+    """Shelf seed 1045: an episode's fast search (from base (1.387, -0.195), its random IK
+    seed) found a valid stance for orange_0_0_1 while the oracle, with 4 random arm seeds per
+    axis, called it unreachable ("pre-grasp configuration in collision", search complete)."""
+    scene = generators.generate("shelf", 1045)
+    fruit = next(f for f in scene.fruit if f.name == "orange_0_0_1")
+    out = ReachOracle(robot, scene, seed=1045).reach(fruit)
+    assert out.reachable, out.why
+    assert out.why["level"] == reach_oracle.LEVEL_NAMES[4]
+
+
 def test_same_answers_twice_and_budget_in_ik_solves(robot, trellis):
     scene, _ = trellis
     fruit = [f for f in ripe_fruit(scene) if f.name in ("tomato_0_3", "tomato_1_7")]
