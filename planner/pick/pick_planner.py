@@ -79,8 +79,12 @@ def inflated(p: Primitive, margin: float) -> Primitive:
 
 
 CHASSIS_MARGIN_M = 0.01
-WIDE_IK_SOLVES = 600
-"""Budget of the wide stance search (batched IK solves) when the usual candidates fail."""
+WIDE_IK_SOLVES = 3000
+"""Budget of the wide stance search (batched IK solves) when the usual candidates fail. From
+the start pose, all fruit hanging, 600 vs 3000: stances for 14 vs 16 fruit of shelf seed 1002
+(7.3 vs 8.0 s over its 16 fruit), 13 vs 14 of shelf 1009 (10.2 vs 9.5 s), 13 vs 14 of trellis
+1003 (14.0 vs 14.8 s): the oracle's rarer basins (its random arm seeds, level 4) come after
+~1500-2000 solves."""
 CHECKER_CACHE = 8
 """Checkers kept for reuse (least recently used dropped first)."""
 FLOOR_BEYOND_M = 2.0
