@@ -9,15 +9,12 @@ pick a failure, and a fruit counts as picked only when its body ends inside the 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.path import path_length
 from planner.pick.drop import BinFruit
 from planner.pick.pick_planner import Payload, PickPlanner
 from planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
-from planner.timing import Trajectory, time_parametrize
 from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from robots import parts
 from scenes.model import Fruit
@@ -27,14 +24,14 @@ from sim.approach import (
     PULL_SPEED_MPS,
     RETREAT_SPEED_MPS,
     TRACK_TOLERANCE_M,
-    LineResult,
     contact_miss,
-    follow_path,
     line_duration,
 )
 from sim.contact_monitor import ContactMonitor
 from sim.equality import activate_weld_here
 from sim.executor import Executor
+from sim.fruit_outcome import FruitOutcome
+from sim.guarded_motion import GuardedMotion
 from sim.recording import EpisodeRecorder
 from sim.stem_monitor import StemMonitor
 from sim.sway import SwayDriver
@@ -43,41 +40,10 @@ from sim.world import World
 PULL_DISTANCE_M = 0.12
 LINE_SPEED_SCALE = 0.15
 """Cartesian approach and pull run at this fraction of the joint limits."""
-FREE_SPEED_SCALE = 0.6
 RELEASE_WAIT_S = 0.6
-BACK_OUT_SPEED_RAD_S = 0.5
-"""Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
 RETRY_STAGES = ("stance", "base", "pregrasp")
 """A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
 more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
-TRACKING_TUBE_RAD = 0.05
-"""A joint this far from its command (7 mrad is usual) has left the checked path (blocked or
-pushed): the motion stops as at a contact."""
-
-
-@dataclass
-class FruitOutcome:
-    name: str
-    picked: bool = False
-    reachable: bool = False
-    attempted: bool = False
-    not_attempted: bool = False
-    """Never tried because the robot could not move (not a verdict on reachability)."""
-    stage: str = ""
-    reason: str = ""
-    contacts: int = 0
-    max_penetration_m: float = 0.0
-    touched: list[str] = field(default_factory=list)
-    replans: int = 0
-    tries: int = 1
-    """2 when the first try failed before the cup touched the fruit (no stance, the base or
-    the arm could not get there) and the fruit was tried again after all the others."""
-    peak_stem_force_n: float = 0.0
-    detach_force_n: float = 0.0
-    cycle_time_s: float = 0.0
-    arm_time_s: float = 0.0
-    joint_path_rad: float = 0.0
-    tcp_path_m: float = 0.0
 
 
 class PickEpisode:
@@ -108,13 +74,34 @@ class PickEpisode:
         self.held: str | None = None
         self.outcomes: list[FruitOutcome] = []
         self.ik_failures = 0
-        self.tracking_error_max = 0.0
         self.replans = 0
-        self.arm_history: list[np.ndarray] = []
-        """Commanded arm joint samples of every motion since the arm was last at home, oldest
-        first: retraced newest-first, they lead home through configurations that were free."""
-        self.contact_stops = 0
-        self.escapes = 0
+        self.motion = GuardedMotion(
+            world, self.data, self.exec, self.contacts, self.planner, self.others, self._event,
+            recorder,
+        )  # fmt: skip
+
+    @property
+    def planner(self) -> PickPlanner:
+        return self._planner
+
+    @planner.setter
+    def planner(self, planner: PickPlanner) -> None:
+        """The planning model (a test may swap in another: the motions then use it too)."""
+        self._planner = planner
+        if hasattr(self, "motion"):
+            self.motion.planner = planner
+
+    @property
+    def contact_stops(self) -> int:
+        return self.motion.contact_stops
+
+    @property
+    def escapes(self) -> int:
+        return self.motion.escapes
+
+    @property
+    def tracking_error_max(self) -> float:
+        return self.motion.tracking_error_max
 
     # -- helpers -------------------------------------------------------------------------
     def others(self) -> list[Fruit]:
@@ -132,64 +119,9 @@ class PickEpisode:
         if self.recorder is not None:
             self.recorder.event(float(self.data.time), text, level)
 
-    def _tcp_points(self, qs: np.ndarray) -> np.ndarray:
-        data = self.robot.model.createData()
-        return np.array([self.robot.tcp_pose(q, data).translation for q in qs])
-
-    def _arm_idx(self) -> np.ndarray:
-        return np.arange(self.robot.nq)[self.robot.arm_slice]
-
     def _at_home(self) -> bool:
         arm = self.exec.q()[self.robot.arm_slice]
         return bool(np.max(np.abs(arm - self.planner.home)) < 1e-2)
-
-    def _guard(self, extra=None):
-        """A stop test for one motion: the first unexpected robot contact (MuJoCo's) ends it,
-        unless the motion started in contact (an escape must be allowed to move); `extra()` may
-        give another reason to stop."""
-        armed = self.contacts.last_hit is None
-        adr = self.world.qpos_adr
-
-        def stop(*_args) -> str:
-            if armed and self.contacts.last_hit is not None:
-                mine, other = self.contacts.last_hit
-                return f"contact: {mine} touched {other}"
-            err = float(np.max(np.abs(self.data.qpos[adr] - self.exec.target)))
-            if armed and err > TRACKING_TUBE_RAD:
-                return f"contact: tracking error {err:.3f} rad, the robot left the checked path"
-            return extra() if extra is not None else ""
-
-        return stop
-
-    def _retrace(self, samples: np.ndarray) -> float:
-        """Drive the arm back along commanded samples (M, 6), given in the order they were
-        executed and driven in reverse: every one is a configuration the arm held moments ago.
-        Returns the time it took."""
-        if len(samples) < 2:
-            return 0.0
-        path = np.tile(self.exec.target, (len(samples), 1))
-        path[:, self.robot.arm_slice] = samples[::-1]
-        span = float(np.abs(np.diff(samples, axis=0)).max(axis=1).sum())
-        res = follow_path(self.exec, path, max(span / BACK_OUT_SPEED_RAD_S, 0.2))
-        return res.duration_s
-
-    def _back_out(self, samples: np.ndarray, why: str, outcome: FruitOutcome) -> None:
-        """After an unexpected contact: the motion stopped; go back the way it came."""
-        self.contact_stops += 1
-        self._event(f"{outcome.name}: {why}; backing out along the executed path", "WARN")
-        outcome.arm_time_s += self._retrace(samples)
-
-    def _run(self, traj: Trajectory, joints: np.ndarray, stop=None):
-        res = self.exec.follow(traj, joints, stop=stop)
-        self.tracking_error_max = max(self.tracking_error_max, res.tracking_error_max)
-        return res
-
-    def _arm_traj(self, path: np.ndarray, scale: float, checker=None) -> Trajectory:
-        arm = self.robot.arm_slice
-        lim = self.robot.limits
-        return time_parametrize(
-            path, lim.velocity[arm] * scale, lim.acceleration[arm] * scale, checker=checker
-        )
 
     def _payload(self, fruit: Fruit) -> Payload:
         """The fruit in the cup as the suction weld holds it (centre in the tool frame)."""
@@ -197,117 +129,7 @@ class PickEpisode:
         center = self.world.model.eq_data[eq, 3:6]
         return Payload(tuple(float(x) for x in center), fruit.radius)
 
-    def _move_arm(
-        self,
-        goal: np.ndarray,
-        outcome: FruitOutcome,
-        target: Fruit | None,
-        stage: str,
-        payload: Payload | None = None,
-    ) -> str:
-        """Plan and execute a free arm motion; on an unexpected contact stop and back out.
-        A start the planner finds in collision is escaped first (`_escape`)."""
-        q = self.exec.q()
-        plan = self.planner.arm_path(q, goal, self.others(), target, payload)
-        if "start is in collision" in plan.reason and self._escape(target, payload, outcome):
-            q = self.exec.q()
-            plan = self.planner.arm_path(q, goal, self.others(), target, payload)
-        t = float(self.data.time)
-        if self.recorder is not None:
-            self.recorder.scalar(t, f"plots/planning_s/{stage}", plan.stats.total_seconds)
-        if not plan.solved:
-            return f"{stage}: arm planning failed ({plan.status.value}: {plan.reason})"
-        full = np.tile(q, (len(plan.waypoints), 1))
-        full[:, self.robot.arm_slice] = plan.waypoints
-        if self.recorder is not None:
-            self.recorder.planned_path(t, stage, self._tcp_points(full))
-        outcome.joint_path_rad += path_length(plan.waypoints)
-        self._event(
-            f"{stage}: arm path of {len(plan.waypoints)} waypoints, "
-            f"{path_length(plan.waypoints):.2f} rad, planned in "
-            f"{plan.stats.total_seconds * 1e3:.0f} ms"
-        )
-        checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
-        traj = self._arm_traj(plan.waypoints, FREE_SPEED_SCALE, checker)
-        res = self._run(traj, self._arm_idx(), stop=self._guard())
-        outcome.arm_time_s += res.duration_s
-        done = traj.positions[: int(np.searchsorted(traj.times, res.duration_s, "right")) + 1]
-        if res.stopped_by:
-            self._back_out(done, f"{stage}: {res.stopped_by}", outcome)
-            return f"{stage}: stopped, {res.stopped_by}"
-        self.arm_history.append(done)
-        return ""
-
-    def _escape(self, target: Fruit | None, payload: Payload | None, out: FruitOutcome) -> bool:
-        """The arm is where the planning model (margins included) calls it in collision, e.g.
-        with a fruit in the cup next to a branch: retrace the executed motions, newest first,
-        to the nearest commanded configuration the model finds free. Returns whether one was
-        reached (the retraced samples leave the history)."""
-        q = self.exec.q()
-        checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
-        trail = []
-        for k in range(len(self.arm_history) - 1, -1, -1):
-            samples = self.arm_history[k]
-            ok = checker.valid(samples)
-            free = np.flatnonzero(ok)
-            if len(free):
-                j = int(free[-1])
-                trail.append(samples[j:])
-                self.arm_history[k:] = [samples[: j + 1]]
-                self.escapes += 1
-                path = np.vstack(trail[::-1])  # in the order executed
-                self._event(f"escape: retracing {len(path)} samples to a free configuration")
-                out.arm_time_s += self._retrace(path)
-                return True
-            trail.append(samples)
-        return False
-
-    def _follow_line(self, path, duration, outcome, stop=None, retarget=None, **kw) -> LineResult:
-        res = follow_path(
-            self.exec, path, duration, stop=self._guard(stop), retarget=retarget, **kw
-        )
-        outcome.arm_time_s += res.duration_s
-        return res
-
     # -- one pick ------------------------------------------------------------------------
-    def _drive(self, base_goal: np.ndarray, outcome: FruitOutcome) -> str:
-        q = self.exec.q()
-        plan = self.planner.base_path(q, base_goal, self.others())
-        if self.recorder is not None:
-            self.recorder.scalar(
-                float(self.data.time), "plots/planning_s/base", plan.stats.total_seconds
-            )
-        if not plan.solved:
-            return f"base planning failed ({plan.status.value}: {plan.reason})"
-        lim = self.robot.limits
-        base = self.robot.base_slice
-        checker = self.planner.whole_body_checker(self.others(), None)
-        full = np.tile(q, (len(plan.waypoints), 1))
-        full[:, base] = plan.waypoints
-        traj = time_parametrize(
-            full,
-            np.r_[lim.velocity[base], np.full(6, 1e3)],
-            np.r_[lim.acceleration[base], np.full(6, 1e3)],
-            checker=checker,
-        )
-        traj = Trajectory(
-            traj.times, traj.positions[:, base], traj.velocities[:, base], traj.method
-        )
-        self._event(f"base: path of {len(plan.waypoints)} waypoints, {traj.duration:.1f} s")
-        if self.recorder is not None:
-            pts = np.column_stack([plan.waypoints[:, :2], np.full(len(plan.waypoints), 0.05)])
-            self.recorder.planned_path(float(self.data.time), "base", pts)
-        res = self._run(traj, np.arange(3), stop=self._guard())
-        if res.stopped_by:
-            self.contact_stops += 1
-            done = traj.positions[: int(np.searchsorted(traj.times, res.duration_s, "right")) + 1]
-            self._event(f"base: {res.stopped_by}; backing out along the driven path", "WARN")
-            if len(done) > 1:
-                back = time_parametrize(done[::-1], lim.velocity[base], lim.acceleration[base])
-                self._run(back, np.arange(3))
-            return f"base: stopped, {res.stopped_by}"
-        return ""
-
     def _approach(self, fruit: Fruit, stance: Stance, out: FruitOutcome) -> str:
         """The cup closes in on the fruit along a checked straight line from where the arm
         is (re-aimed, and re-checked, when a swaying fruit drifts)."""
@@ -326,7 +148,9 @@ class PickEpisode:
                 return f"approach from the reached pre-grasp: {why}"
             line = alt
         if self.recorder is not None:
-            self.recorder.planned_path(float(self.data.time), "approach", self._tcp_points(line))
+            self.recorder.planned_path(
+                float(self.data.time), "approach", self.motion.tcp_points(line)
+            )
         speed = APPROACH_SPEED_MPS
 
         def retarget(q_cmd: np.ndarray):
@@ -343,9 +167,11 @@ class PickEpisode:
             return new
 
         distance = float(
-            np.linalg.norm(self._tcp_points(line[-1:])[0] - self._tcp_points(line[:1])[0])
+            np.linalg.norm(
+                self.motion.tcp_points(line[-1:])[0] - self.motion.tcp_points(line[:1])[0]
+            )
         )
-        res = self._follow_line(
+        res = self.motion.follow_line(
             line,
             line_duration(distance, speed),
             out,
@@ -354,9 +180,9 @@ class PickEpisode:
         self.replans += res.replans
         out.replans = res.replans
         if res.stopped_by.startswith("contact"):
-            self._back_out(res.executed, f"approach: {res.stopped_by}", out)
+            self.motion.back_out(res.executed, f"approach: {res.stopped_by}", out)
             return f"approach: stopped, {res.stopped_by}"
-        self.arm_history.append(res.executed)
+        self.motion.arm_history.append(res.executed)
         if res.stopped_by:
             return f"approach: {res.stopped_by}"
         miss = contact_miss(self.exec, fruit_body, axis, offset)
@@ -375,7 +201,7 @@ class PickEpisode:
         )
         if line is not None:
             return line
-        came = self.arm_history[-1][::-1]
+        came = self.motion.arm_history[-1][::-1]
         path = np.tile(self.exec.target, (len(came), 1))
         path[:, self.robot.arm_slice] = came
         return path
@@ -397,10 +223,10 @@ class PickEpisode:
         out.reachable = out.attempted = True
         self._event(f"{fruit.name}: stance at base {np.round(stance.q_pregrasp[:3], 2).tolist()}")
         stages = (
-            ("base", lambda: self._drive(stance.q_pregrasp[:3], out)),
+            ("base", lambda: self.motion.drive(stance.q_pregrasp[:3], out)),
             (
                 "pregrasp",
-                lambda: self._move_arm(
+                lambda: self.motion.move_arm(
                     stance.q_pregrasp[self.robot.arm_slice], out, None, "pregrasp"
                 ),
             ),
@@ -422,9 +248,9 @@ class PickEpisode:
         out.stage = "pull"
         self.stems.watch(fruit)
         line = self._pull_line(fruit, stance)
-        length = float(np.linalg.norm(np.diff(self._tcp_points(line[[0, -1]]), axis=0)))
+        length = float(np.linalg.norm(np.diff(self.motion.tcp_points(line[[0, -1]]), axis=0)))
         pull_end = min(1.0, PULL_DISTANCE_M / max(length, 1e-9))
-        pulled = self._follow_line(
+        pulled = self.motion.follow_line(
             line,
             line_duration(PULL_DISTANCE_M, PULL_SPEED_MPS),
             out,
@@ -434,9 +260,9 @@ class PickEpisode:
         out.peak_stem_force_n = self.stems.peak_force_n
         if pulled.stopped_by.startswith("contact"):
             self._release(fruit)
-            self._back_out(pulled.executed, f"pull: {pulled.stopped_by}", out)
+            self.motion.back_out(pulled.executed, f"pull: {pulled.stopped_by}", out)
             return self._fail(out, f"pull: stopped, {pulled.stopped_by}")
-        self.arm_history.append(pulled.executed)
+        self.motion.arm_history.append(pulled.executed)
         if self.stems.detached_at is None:
             self._release(fruit)
             return self._fail(
@@ -458,7 +284,7 @@ class PickEpisode:
         if drop is None:  # recover() lets go of the fruit and waits for it to fall
             self.ik_failures += 1
             return self._fail(out, "no collision-free IK solution over the bin")
-        reason = self._move_arm(drop, out, None, "drop", payload)
+        reason = self.motion.move_arm(drop, out, None, "drop", payload)
         if reason:
             return self._fail(out, reason)
         self._release(fruit)
@@ -472,9 +298,9 @@ class PickEpisode:
             self._event(f"{fruit.name}: released at {np.round(self.data.xpos[body], 3).tolist()}")
         self.contacts.allow(set())
         out.stage = "home"
-        reason = self._move_arm(self.planner.home, out, None, "home")
+        reason = self.motion.move_arm(self.planner.home, out, None, "home")
         if not reason:
-            self.arm_history.clear()
+            self.motion.arm_history.clear()
         tally = self.contacts.new_attempt()
         out.contacts, out.max_penetration_m = tally.steps_in_contact, tally.max_penetration_m
         out.touched = sorted(tally.touched)
@@ -512,13 +338,13 @@ class PickEpisode:
             return ""
         back = (end - progress) * length_m
         self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the pull line")
-        res = self._follow_line(
+        res = self.motion.follow_line(
             line, line_duration(back, RETREAT_SPEED_MPS), out, start=progress, end=end
         )
         if res.stopped_by:
-            self._back_out(res.executed, f"retreat: {res.stopped_by}", out)
+            self.motion.back_out(res.executed, f"retreat: {res.stopped_by}", out)
             return f"retreat: stopped, {res.stopped_by}"
-        self.arm_history.append(res.executed)
+        self.motion.arm_history.append(res.executed)
         return ""
 
     def recover(self, fruit: Fruit | None) -> str:
@@ -532,16 +358,16 @@ class PickEpisode:
         scratch = FruitOutcome(fruit.name if fruit is not None else "recover")
         reason = ""
         while not self._at_home():
-            reason = self._move_arm(self.planner.home, scratch, None, "recover")
+            reason = self.motion.move_arm(self.planner.home, scratch, None, "recover")
             if not reason:
                 break
-            if not self.arm_history:
+            if not self.motion.arm_history:
                 self._event(f"cannot bring the arm home: {reason}", "ERROR")
                 return reason
-            self.escapes += 1
+            self.motion.escapes += 1
             self._event(f"recover: {reason}; retracing the last executed motion", "WARN")
-            self._retrace(self.arm_history.pop())
-        self.arm_history.clear()
+            self.motion.retrace(self.motion.arm_history.pop())
+        self.motion.arm_history.clear()
         return ""
 
     def _release(self, fruit: Fruit) -> None:

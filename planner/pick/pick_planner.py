@@ -14,12 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.environment import environment_from_primitives
 from planner.grid_result import Budget
 from planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
 from planner.pick.base_path import BasePlanner
 from planner.pick.cartesian import cartesian_line
 from planner.pick.drop import BinFruit, drop_configuration
+from planner.pick.robot_body import (
+    chassis_primitives,
+    hull_pad_checker,
+    pedestal_checker,
+    self_pad_checker,
+)
 from planner.pick.stance import (
     ARM_WEIGHT,
     Stance,
@@ -31,9 +36,7 @@ from planner.pick.stance import (
 from planner.problem import PlanProblem, PlanResult
 from planner.registry import make_planner
 from planner.sphere_checker import SphereChecker
-from planner.sphere_robot import sphere_robot_from_robot
 from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf
-from robots import parts
 from robots.ik import IKSolver
 from robots.robot import HOME_ARM_Q, Robot
 from robots.sphere_model import load_sphere_model
@@ -78,7 +81,6 @@ def inflated(p: Primitive, margin: float) -> Primitive:
     return dataclasses.replace(p, size=size)
 
 
-CHASSIS_MARGIN_M = 0.01
 WIDE_IK_SOLVES = 3000
 """Budget of the wide stance search (batched IK solves) when the usual candidates fail. From
 the start pose, all fruit hanging, 600 vs 3000: stances for 14 vs 16 fruit of shelf seed 1002
@@ -89,43 +91,6 @@ CHECKER_CACHE = 8
 """Checkers kept for reuse (least recently used dropped first)."""
 FLOOR_BEYOND_M = 2.0
 """The ground slab reaches this far past the drivable floor (the arm reaches past its edge)."""
-HULL_PADDED_LINKS = ("upper_arm_link", "forearm_link")
-HULL_PAD_M = 0.018
-"""The convex hulls of these links reach 30.5 and 29.7 mm past their spheres (hull faces
-sampled against the sphere model); OBSTACLE_MARGIN_M covers 15 mm of that."""
-SELF_PAD_M = 0.02
-PADDED_PAIRS = (
-    ("tool", "forearm_link"),
-    ("tool", "upper_arm_link"),
-    ("wrist_2_link", "upper_arm_link"),
-)
-"""(grown, as is) link pairs checked with the first link's spheres grown by SELF_PAD_M."""
-MOUNT_LINKS = ("base_link", "shoulder_link")
-"""Links of the arm that sit on the pedestal."""
-"""Checkers kept for reuse (least recently used dropped first)."""
-
-
-def _placed(g: parts.PartGeom, q: np.ndarray, margin: float) -> Primitive:
-    """A part of the base as a world primitive at the base pose of q, grown by `margin`."""
-    c, s = np.cos(q[2]), np.sin(q[2])
-    quat = (float(np.cos(q[2] / 2)), 0.0, 0.0, float(np.sin(q[2] / 2)))
-    x, y, z = g.pos
-    pos = (float(q[0] + c * x - s * y), float(q[1] + s * x + c * y), float(z))
-    size = tuple(h + margin for h in g.size)
-    return Primitive(f"robot/{g.name}", g.shape, size, pos, quat, kind="wall")
-
-
-def chassis_primitives(q: np.ndarray) -> list[Primitive]:
-    """The chassis and the bin on it (not the pedestal the arm stands on: see
-    `pedestal_primitive`) as world primitives at the base pose of q, grown by
-    CHASSIS_MARGIN_M."""
-    return [_placed(g, q, CHASSIS_MARGIN_M) for g in (parts.BASE_GEOMS[0], *parts.bin_geoms())]
-
-
-def pedestal_primitive(q: np.ndarray) -> Primitive:
-    """The pedestal under the arm, grown by CHASSIS_MARGIN_M. The links mounted on it
-    (MOUNT_LINKS) always overlap it; it is checked against the others only."""
-    return _placed(parts.BASE_GEOMS[1], q, CHASSIS_MARGIN_M)
 
 
 def fruit_obstacle(fruit: Fruit) -> Primitive:
@@ -211,7 +176,7 @@ class PickPlanner:
         return WholeBodyChecker(
             AllOf(
                 SphereChecker.from_robot(self.robot, self._arm_spheres, world),
-                self._hull_pad_checker(self._arm_spheres, world, None, None),
+                hull_pad_checker(self.robot, self._arm_spheres, world, None, None),
             ),
             FootprintChecker(
                 self.scene, [f for f in hanging if target is None or f.name != target.name]
@@ -242,52 +207,12 @@ class PickPlanner:
                 SphereChecker.from_robot(
                     self.robot, spheres, world, active_joints=arm, base_q=full
                 ),
-                self._pedestal_checker(spheres, full),
-                self._self_pad_checker(spheres, full),
-                self._hull_pad_checker(spheres, self._obstacles(hanging, target), arm, full),
+                pedestal_checker(self.robot, spheres, full),
+                self_pad_checker(self.robot, spheres, full),
+                hull_pad_checker(self.robot, spheres, self._obstacles(hanging, target), arm, full),
             )
 
         return self._cached(key, build)
-
-    def _hull_pad_checker(self, spheres: dict, world: list[Primitive], active, q) -> SphereChecker:
-        """The long links whose convex hulls (what MuJoCo collides) bulge up to 30 mm past
-        their spheres, between the motors, where the mesh is concave: their spheres grown by
-        HULL_PAD_M against the world's obstacles (grown by OBSTACLE_MARGIN_M already); self
-        pairs are the main checker's."""
-        links = {k: (c, r + HULL_PAD_M) for k, (c, r) in spheres.items() if k in HULL_PADDED_LINKS}
-        robot = sphere_robot_from_robot(self.robot, links, active, q)
-        names = list(links)
-        every = frozenset(frozenset((a, b)) for a in names for b in names if a != b)
-        robot = dataclasses.replace(robot, excluded=every)
-        return SphereChecker(robot, environment_from_primitives(world))
-
-    def _self_pad_checker(self, spheres: dict, q: np.ndarray) -> SphereChecker:
-        """The self pairs where MuJoCo's convex hulls reach past the spheres (the tool and the
-        cup folded against the forearm or upper arm: up to 16 mm in 20,000 random poses), with
-        the near side's spheres grown by SELF_PAD_M; every other pair is the main checker's."""
-        arm = np.arange(self.robot.nq)[self.robot.arm_slice]
-        links = {
-            k: v for k, v in spheres.items() if k in {a for pair in PADDED_PAIRS for a in pair}
-        }
-        padded = {a for a, _ in PADDED_PAIRS}
-        table = {k: (c, r + SELF_PAD_M) if k in padded else (c, r) for k, (c, r) in links.items()}
-        robot = sphere_robot_from_robot(self.robot, table, arm, q)
-        names = list(table)
-        keep = {frozenset(p) for p in PADDED_PAIRS}
-        every = frozenset(frozenset((a, b)) for a in names for b in names if a != b) - keep
-        robot = dataclasses.replace(robot, excluded=every)
-        return SphereChecker(robot, environment_from_primitives([]))
-
-    def _pedestal_checker(self, spheres: dict, q: np.ndarray) -> SphereChecker:
-        """The arm's spheres beyond the mount links (and a payload) against the pedestal at
-        q's base pose, the arm joints active; self pairs are the main checker's job."""
-        arm = np.arange(self.robot.nq)[self.robot.arm_slice]
-        moving = {k: v for k, v in spheres.items() if k not in MOUNT_LINKS}
-        robot = sphere_robot_from_robot(self.robot, moving, arm, q)
-        links = list(moving)
-        every = frozenset(frozenset((a, b)) for a in links for b in links if a != b)
-        robot = dataclasses.replace(robot, excluded=every)
-        return SphereChecker(robot, environment_from_primitives([pedestal_primitive(q)]))
 
     def chassis_clear(self, q: np.ndarray) -> bool:
         """The arm at q clear of the chassis, pedestal and bin (and of itself): `arm_checker`'s test
@@ -300,8 +225,8 @@ class PickPlanner:
                 SphereChecker.from_robot(
                     self.robot, self._arm_spheres, chassis_primitives(origin), arm, origin
                 ),
-                self._pedestal_checker(self._arm_spheres, origin),
-                self._self_pad_checker(self._arm_spheres, origin),
+                pedestal_checker(self.robot, self._arm_spheres, origin),
+                self_pad_checker(self.robot, self._arm_spheres, origin),
             )
         return bool(self._chassis.valid(np.asarray(q)[self.robot.arm_slice][None])[0])
 

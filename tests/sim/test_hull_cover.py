@@ -3,7 +3,7 @@ each robot link mesh's CONVEX HULL (MuJoCo collides meshes as their hulls).
 
 The sphere fit contains the meshes; the hulls of the long links bulge up to 30 mm past the
 spheres between the motors, where the mesh is concave. OBSTACLE_MARGIN_M covers most links;
-the upper arm and forearm get HULL_PAD_M more (pick_planner.HULL_PADDED_LINKS).
+the upper arm and forearm get HULL_PAD_M more (robot_body.HULL_PADDED_LINKS).
 """
 
 import mujoco
@@ -12,7 +12,8 @@ import pinocchio as pin
 import pytest
 from scipy.spatial import ConvexHull
 
-from planner.pick.pick_planner import HULL_PAD_M, HULL_PADDED_LINKS, OBSTACLE_MARGIN_M
+from planner.pick.pick_planner import OBSTACLE_MARGIN_M
+from planner.pick.robot_body import HULL_PAD_M, HULL_PADDED_LINKS
 from robots.robot import load_robot
 from robots.sphere_model import load_sphere_model
 from scenes.generators import generate

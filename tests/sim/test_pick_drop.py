@@ -74,7 +74,7 @@ def test_drop_keeps_the_held_fruit_and_the_robot_off_the_tree(holding):
                     fruit_touched.add(model.geom(other).name)
 
     episode.exec.step = watched_step
-    reason = episode._move_arm(drop, FruitOutcome(fruit.name), None, "drop", payload)
+    reason = episode.motion.move_arm(drop, FruitOutcome(fruit.name), None, "drop", payload)
     assert reason == ""
     assert fruit_touched == set()
     assert episode.contacts.attempt.steps_in_contact == 0, episode.contacts.attempt.touched

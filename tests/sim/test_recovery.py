@@ -57,7 +57,7 @@ def _distance_to_polyline(q: np.ndarray, path: np.ndarray) -> float:
 def test_a_line_is_executed_along_the_checked_joint_path(robot):
     episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
     out = FruitOutcome("line")
-    assert episode._move_arm(REACH_ARM_Q, out, None, "reach") == ""
+    assert episode.motion.move_arm(REACH_ARM_Q, out, None, "reach") == ""
     q = episode.exec.q()
     tcp = _tcp(robot, q)
     axis = robot.tcp_pose(q).rotation[:, 2]
@@ -73,7 +73,7 @@ def test_a_line_is_executed_along_the_checked_joint_path(robot):
 
 def test_a_line_through_an_obstacle_is_refused(robot):
     episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
-    assert episode._move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
     q = episode.exec.q()
     tcp, axis = _tcp(robot, q), robot.tcp_pose(q).rotation[:, 2]
     blocked = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, _box_at(tcp + 0.1 * axis)))
@@ -93,20 +93,20 @@ def test_an_unexpected_contact_stops_the_motion_and_the_arm_backs_out(robot):
     episode.planner = PickPlanner(robot, SCENE, "de-astar", 0)
     start = episode.exec.q()
     out = FruitOutcome("x")
-    reason = episode._move_arm(REACH_ARM_Q, out, None, "reach")
+    reason = episode.motion.move_arm(REACH_ARM_Q, out, None, "reach")
     assert "stopped, contact" in reason and "surprise" in reason
     assert episode.contact_stops == 1
     assert episode.contacts.attempt.steps_in_contact < 60  # stopped, not pressed on
     assert np.max(np.abs(episode.exec.q() - start)) < 0.02  # back where it came from
     assert episode.contacts.last_hit is None
-    assert episode.arm_history == []  # the motion was undone, nothing to retrace
+    assert episode.motion.arm_history == []  # the motion was undone, nothing to retrace
 
 
 def test_a_start_in_collision_is_escaped_by_retracing(robot):
     # The planner believes in a box around the tool that MuJoCo does not have: planning from
     # there says "start is in collision", as after a retreat that ends near a shelf board.
     episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
-    assert episode._move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
     q = episode.exec.q()
     ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, _box_at(_tcp(robot, q))))
     episode.planner = PickPlanner(robot, ghost, "de-astar", 0)

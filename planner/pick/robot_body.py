@@ -1,0 +1,125 @@
+"""The robot's own body in the planning model, where spheres alone disagree with MuJoCo.
+
+MuJoCo collides the links' convex hulls and the base's exact boxes; the planner checks spheres
+fitted to the meshes. Each checker here closes one gap that a contact in an untuned sweep
+showed (each with a test against MuJoCo as ground truth, tests/sim):
+- the chassis, bin and pedestal as the boxes they are, placed at the base pose;
+- the pedestal under the arm, which the links mounted on it always overlap (shelf seed 500: the
+  upper arm ran into it);
+- self pairs whose hulls reach past the spheres (the tool folded against the forearm: up to
+  16 mm), with the near link's spheres grown by SELF_PAD_M;
+- the upper arm and forearm, whose hulls bulge up to 30 mm past their spheres, grown by
+  HULL_PAD_M against the world.
+
+May import planner, robots and scenes; never mujoco or rerun.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+
+import numpy as np
+
+from planner.environment import environment_from_primitives
+from planner.sphere_checker import SphereChecker
+from planner.sphere_robot import sphere_robot_from_robot
+from robots import parts
+from robots.robot import Robot
+from scenes.model import Primitive
+
+CHASSIS_MARGIN_M = 0.01
+HULL_PADDED_LINKS = ("upper_arm_link", "forearm_link")
+HULL_PAD_M = 0.018
+"""The convex hulls of these links reach 30.5 and 29.7 mm past their spheres (hull faces
+sampled against the sphere model); the obstacle margin covers 15 mm of that."""
+SELF_PAD_M = 0.02
+PADDED_PAIRS = (
+    ("tool", "forearm_link"),
+    ("tool", "upper_arm_link"),
+    ("wrist_2_link", "upper_arm_link"),
+)
+"""(grown, as is) link pairs checked with the first link's spheres grown by SELF_PAD_M."""
+MOUNT_LINKS = ("base_link", "shoulder_link")
+"""Links of the arm that sit on the pedestal."""
+
+Spheres = dict[str, tuple[np.ndarray, np.ndarray]]
+"""Link name -> (centres (K, 3) in the link frame, radii (K,))."""
+
+
+def _placed(g: parts.PartGeom, q: np.ndarray, margin: float) -> Primitive:
+    """A part of the base as a world primitive at the base pose of q, grown by `margin`."""
+    c, s = np.cos(q[2]), np.sin(q[2])
+    quat = (float(np.cos(q[2] / 2)), 0.0, 0.0, float(np.sin(q[2] / 2)))
+    x, y, z = g.pos
+    pos = (float(q[0] + c * x - s * y), float(q[1] + s * x + c * y), float(z))
+    size = tuple(h + margin for h in g.size)
+    return Primitive(f"robot/{g.name}", g.shape, size, pos, quat, kind="wall")
+
+
+def chassis_primitives(q: np.ndarray) -> list[Primitive]:
+    """The chassis and the bin on it (not the pedestal the arm stands on: see
+    `pedestal_primitive`) as world primitives at the base pose of q, grown by
+    CHASSIS_MARGIN_M."""
+    return [_placed(g, q, CHASSIS_MARGIN_M) for g in (parts.BASE_GEOMS[0], *parts.bin_geoms())]
+
+
+def pedestal_primitive(q: np.ndarray) -> Primitive:
+    """The pedestal under the arm, grown by CHASSIS_MARGIN_M. The links mounted on it
+    (MOUNT_LINKS) always overlap it; it is checked against the others only."""
+    return _placed(parts.BASE_GEOMS[1], q, CHASSIS_MARGIN_M)
+
+
+def _links_checker(
+    robot: Robot,
+    spheres: Spheres,
+    active: np.ndarray | None,
+    q: np.ndarray | None,
+    obstacles: list[Primitive],
+    self_pairs: Iterable[tuple[str, str]] = (),
+) -> SphereChecker:
+    """A checker of `spheres` against `obstacles` that checks no self pair but `self_pairs`
+    (the other pairs are the main checker's job)."""
+    sphere_robot = sphere_robot_from_robot(robot, spheres, active, q)
+    names = list(spheres)
+    keep = {frozenset(p) for p in self_pairs}
+    every = frozenset(frozenset((a, b)) for a in names for b in names if a != b) - keep
+    sphere_robot = dataclasses.replace(sphere_robot, excluded=every)
+    return SphereChecker(sphere_robot, environment_from_primitives(obstacles))
+
+
+def hull_pad_checker(
+    robot: Robot,
+    spheres: Spheres,
+    world: list[Primitive],
+    active: np.ndarray | None,
+    q: np.ndarray | None,
+) -> SphereChecker:
+    """The long links whose convex hulls bulge up to 30 mm past their spheres, between the
+    motors, where the mesh is concave: their spheres grown by HULL_PAD_M against the world's
+    obstacles (grown by the obstacle margin already)."""
+    links = {k: (c, r + HULL_PAD_M) for k, (c, r) in spheres.items() if k in HULL_PADDED_LINKS}
+    return _links_checker(robot, links, active, q, world)
+
+
+def self_pad_checker(robot: Robot, spheres: Spheres, q: np.ndarray) -> SphereChecker:
+    """The self pairs where MuJoCo's convex hulls reach past the spheres (the tool and the
+    cup folded against the forearm or upper arm: up to 16 mm in 20,000 random poses), with
+    the near side's spheres grown by SELF_PAD_M, the arm joints active."""
+    arm = np.arange(robot.nq)[robot.arm_slice]
+    named = {a for pair in PADDED_PAIRS for a in pair}
+    padded = {a for a, _ in PADDED_PAIRS}
+    table = {
+        k: (c, r + SELF_PAD_M) if k in padded else (c, r)
+        for k, (c, r) in spheres.items()
+        if k in named
+    }
+    return _links_checker(robot, table, arm, q, [], PADDED_PAIRS)
+
+
+def pedestal_checker(robot: Robot, spheres: Spheres, q: np.ndarray) -> SphereChecker:
+    """The arm's spheres beyond the mount links (and a payload) against the pedestal at q's
+    base pose, the arm joints active."""
+    arm = np.arange(robot.nq)[robot.arm_slice]
+    moving = {k: v for k, v in spheres.items() if k not in MOUNT_LINKS}
+    return _links_checker(robot, moving, arm, q, [pedestal_primitive(q)])
