@@ -24,6 +24,10 @@ BASE_BAND_M = (0.05, 0.70)
 """Heights the chassis and the bin on it occupy (with a few cm to spare)."""
 FOOTPRINT_MARGIN_M = 0.03
 CELL_M = 0.02
+ARM_ESCAPE_DEPTH_M = 0.03
+"""How far inside the planning model the arm may start an escape: about the model's own
+padding (obstacles grown by 15 mm, the long links' spheres by 18 mm more), so MuJoCo has it
+clear; deeper is a real collision, not a margin to leave."""
 ESCAPE_SLACK_M = 0.01
 """How far past the margin a start may be and still be escaped from: the chassis stands within
 a few mm of a fruit that rolled against it (MuJoCo: 0.5 mm gap; the footprint's points and
@@ -127,26 +131,22 @@ class WholeBodyChecker:
         return ok
 
     def escape_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
-        """a, b (N, dof) -> (N,) bool: segments that may START where the chassis is inside its
-        footprint margin (a fruit fell against it): the arm must be valid all along; the
-        chassis may begin within the margin (up to ESCAPE_SLACK_M past it, for the points'
-        approximation of round things), and must then move away (its clearance never drops)
-        until it is clear, and stay clear."""
+        """a, b (N, dof) -> (N,) bool: segments that may START where the planning model calls
+        the robot in collision, a little (a fruit fell against the chassis; the base stopped a
+        few mm off a stance and the folded arm is inside an obstacle's margin): the chassis may
+        begin up to ESCAPE_SLACK_M past its footprint margin and the arm up to
+        ARM_ESCAPE_DEPTH_M inside the model; each must then move away (its clearance never
+        drops) until it is clear, and stay clear. A segment that starts free is judged as
+        `edges_valid` judges it."""
         a, b = np.atleast_2d(a), np.atleast_2d(b)
-        ok = self.arm_vs_world.edges_valid(a, b, resolution)
-        for k in np.flatnonzero(ok):
-            n = max(1, int(np.ceil(np.max(np.abs(b[k, :3] - a[k, :3])) / resolution)))
-            ts = np.linspace(0.0, 1.0, n + 1)[:, None]
-            c = self.footprint.clearance_poses(a[k] + ts * (b[k] - a[k]))
-            inside = c < 0
-            if not inside.any():
-                continue
-            first_clear = int(np.argmin(inside))
-            ok[k] = bool(
-                c[0] > -self.footprint.margin - ESCAPE_SLACK_M
-                and not inside[-1]
-                and not inside[first_clear:].any()
-                and np.all(np.diff(c[: first_clear + 1]) >= -1e-9)
+        ok = np.zeros(len(a), dtype=bool)
+        for k in range(len(a)):
+            n = max(1, int(np.ceil(np.max(np.abs(b[k] - a[k])) / resolution)))
+            qs = a[k] + np.linspace(0.0, 1.0, n + 1)[:, None] * (b[k] - a[k])
+            ok[k] = _moves_away(
+                self.arm_vs_world.clearance(qs), ARM_ESCAPE_DEPTH_M
+            ) and _moves_away(
+                self.footprint.clearance_poses(qs), self.footprint.margin + ESCAPE_SLACK_M
             )
         return ok
 
@@ -155,3 +155,18 @@ class WholeBodyChecker:
         if not self.footprint.valid_poses(np.asarray(q)[None])[0]:
             out.append(("mobile_base", "floor obstacle (footprint)", -1e-3))
         return out
+
+
+def _moves_away(clearance: np.ndarray, depth: float) -> bool:
+    """Clearances along a segment: clear all along, or starting at most `depth` inside, never
+    dropping until clear, then clear to the end."""
+    inside = clearance < 0
+    if not inside.any():
+        return True
+    first_clear = int(np.argmin(inside))
+    return bool(
+        clearance[0] > -depth
+        and not inside[-1]
+        and not inside[first_clear:].any()
+        and np.all(np.diff(clearance[: first_clear + 1]) >= -1e-9)
+    )

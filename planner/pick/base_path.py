@@ -34,6 +34,8 @@ ESCAPE_RADIUS_M = 0.6
 FALLEN_Z_M = 0.1
 """A fruit whose bottom is below this height lies on the floor."""
 CONNECT_TRIES = 64
+BASE_REPLANS = 3
+"""Grid searches again, with the cells of a segment the whole body collides on blocked."""
 
 
 class BasePlanner:
@@ -184,30 +186,27 @@ class BasePlanner:
     def _shortcut(self, q, xy, yaw0, yaw1, checker) -> np.ndarray:
         """Greedy line of sight between the first and last grid points (the escape segments out
         of and into the stances stay as they are): from each kept point, jump to the farthest
-        point reachable by a straight segment that the whole-body checker accepts."""
+        point reachable by a straight segment that the whole-body checker accepts. Returns the
+        configurations (K, nq) along the kept points, with the yaw each was checked at (the
+        yaw blended over the grid path: what is driven is what was checked)."""
+        full = self._configs(q, xy, yaw0, yaw1)
         if len(xy) <= 3:
-            return xy
+            return full
         inner = xy[1:-1]
         kept = [0]
         i = 0
         while i < len(inner) - 1:
             j = len(inner) - 1
             while j > i + 1:
-                seg = np.tile(self._configs(q, xy[[0, 1, -1]], yaw0, yaw1)[1], (2, 1))
+                seg = np.tile(full[1], (2, 1))
                 seg[:, :2] = inner[[i, j]]
-                seg[:, 2] = self._yaw_at(inner, [i, j], yaw0, yaw1)
+                seg[:, 2] = full[1 + np.array([i, j]), 2]
                 if checker.edges_valid(seg[:1], seg[1:], EDGE_RESOLUTION)[0]:
                     break
                 j -= 1
             kept.append(j)
             i = j
-        return np.vstack([xy[:1], inner[kept], xy[-1:]])
-
-    def _yaw_at(self, inner: np.ndarray, idx: list[int], yaw0: float, yaw1: float) -> np.ndarray:
-        """Yaw at inner points `idx` as `_configs` would blend it over the unshortened path."""
-        q = np.zeros(9)
-        full = self._configs(q, np.vstack([inner[:1], inner, inner[-1:]]), yaw0, yaw1)
-        return full[1:-1, 2][idx]
+        return full[[0, *(1 + k for k in kept), len(full) - 1]]
 
     def _escape(self, q: np.ndarray, checker: ValidityChecker):
         """How to judge the first move when the base starts inside its footprint margin (a
@@ -234,30 +233,54 @@ class BasePlanner:
             return PlanResult.failed(
                 Status.NO_PATH, f"no free floor reachable in a straight line from the {which}", 3
             )
-        res = grid_plan(grid, tuple(s_cell), tuple(g_cell), self.variant)
-        stats.expanded = res.expanded
-        stats.seconds["search"] = res.seconds
-        if not res.solved:
-            return PlanResult.failed(res.status, f"floor grid: {res.reason or res.status.value}", 3)
-        cells_xy = grid.cell_to_world(res.path)
-        xy = np.vstack([start_xy, cells_xy, goal_xy])
-        t1 = time.perf_counter()
-        xy = self._shortcut(q, xy, float(q[2]), float(goal[2]), checker)
-        stats.seconds["shortcut"] = time.perf_counter() - t1
-        full = self._configs(q, xy, float(q[2]), float(goal[2]))
-        ok = checker.edges_valid(full[:-1], full[1:], EDGE_RESOLUTION)
-        if escape is not None:
-            ok[0] = escape(full[:1], full[1:2], EDGE_RESOLUTION)[0]
-        if not np.all(ok):
-            k = int(np.argmin(ok))
-            where = f"segment {k + 1}/{len(ok)} from ({full[k, 0]:.2f}, {full[k, 1]:.2f})"
-            return PlanResult.failed(
-                Status.NO_PATH,
-                f"base path collides under the sphere model: {where}",
-                3,
-                stats=stats,
+        for attempt in range(BASE_REPLANS + 1):
+            res = grid_plan(grid, tuple(s_cell), tuple(g_cell), self.variant)
+            stats.expanded += res.expanded
+            stats.seconds["search"] = stats.seconds.get("search", 0.0) + res.seconds
+            if not res.solved:
+                reason = f"floor grid: {res.reason or res.status.value}"
+                return PlanResult.failed(res.status, reason, 3, stats=stats)
+            cells_xy = grid.cell_to_world(res.path)
+            xy = np.vstack([start_xy, cells_xy, goal_xy])
+            t1 = time.perf_counter()
+            full = self._shortcut(q, xy, float(q[2]), float(goal[2]), checker)
+            stats.seconds["shortcut"] = (
+                stats.seconds.get("shortcut", 0.0) + time.perf_counter() - t1
             )
+            ok = checker.edges_valid(full[:-1], full[1:], EDGE_RESOLUTION)
+            if escape is not None:
+                ok[0] = escape(full[:1], full[1:2], EDGE_RESOLUTION)[0]
+            if np.all(ok):
+                break
+            k = int(np.argmin(ok))
+            if attempt == BASE_REPLANS or k in (0, len(ok) - 1):
+                where = f"segment {k + 1}/{len(ok)} from ({full[k, 0]:.2f}, {full[k, 1]:.2f})"
+                return PlanResult.failed(
+                    Status.NO_PATH,
+                    f"base path collides under the sphere model: {where}",
+                    3,
+                    stats=stats,
+                )
+            # A grid step the disc allowed but the whole body does not (the folded arm under
+            # a low branch): block the cells it crosses and search again.
+            grid = _blocked_along(
+                grid, full[k, :2], full[k + 1, :2], {tuple(s_cell), tuple(g_cell)}
+            )
+        xy = full[:, :2]
         stats.lengths["search"] = path_length(np.vstack([start_xy, cells_xy, goal_xy]))
         stats.lengths["shortcut"] = path_length(xy)
         stats.seconds["check"] = time.perf_counter() - t0 - sum(stats.seconds.values())
         return PlanResult(Status.SOLVED, full[:, :3], "", stats, planner=f"base-{self.variant}")
+
+
+def _blocked_along(grid: OccupancyGrid, a: np.ndarray, b: np.ndarray, keep: set) -> OccupancyGrid:
+    """`grid` with the cells of the segment a-b blocked, except those in `keep` (the search's
+    start and goal cells)."""
+    n = max(2, int(np.ceil(np.linalg.norm(b - a) / (grid.resolution / 2))) + 1)
+    pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+    cells = grid.world_to_cell(pts)
+    blocked = grid.blocked.copy()
+    for c in cells[grid.contains(cells)]:
+        if tuple(c) not in keep:
+            blocked[tuple(c)] = True
+    return OccupancyGrid(blocked, grid.resolution, grid.origin)

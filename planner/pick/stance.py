@@ -34,12 +34,17 @@ TILTS = np.radians([0.0, 25.0, -25.0, 45.0])
 BASE_BACKOFF_M = (0.8, 1.0, 0.65)
 """Horizontal distance from the fruit to the base seed."""
 ARM_WEIGHT = 0.3
+"""Cost of one radian of arm motion relative to one metre of base travel."""
 REACH_ARM_Q = np.array([-0.22, -1.24, 1.73, -3.63, -1.35, 0.0])
 """An arm pose reaching 0.85 m ahead of the base at 1 m height, cup forward: an IK seed that
 converges to open-elbow solutions (from the folded home pose, IK tends to stay folded and run
 the forearm into the shoulder)."""
 ARM_SEEDS = (REACH_ARM_Q, HOME_ARM_Q)
-"""Cost of one radian of arm motion relative to one metre of base travel."""
+BASE_POSE_TOLERANCE = (0.01, 0.01, 0.01)
+"""(m, m, rad): how far from a stance the base may stop. A stance must stay valid that far off
+(pre-grasp and folded arm): orchard seed 2027 stopped 5 mm and 4 mrad off a stance whose folded
+arm was free by less than that under the planning model, then "in collision" at the real pose:
+no arm motion could start and the base could not leave, so every later fruit failed."""
 
 
 @dataclass(frozen=True)
@@ -124,6 +129,15 @@ def check_candidate(
     return line, ""
 
 
+def base_pose_errors(q: np.ndarray) -> np.ndarray:
+    """(6, nq): q with its base pose off by BASE_POSE_TOLERANCE along x, y and yaw, each way."""
+    out = np.tile(np.asarray(q, dtype=float), (6, 1))
+    for k, (axis, step) in enumerate(zip((0, 1, 2), BASE_POSE_TOLERANCE)):
+        out[2 * k, axis] += step
+        out[2 * k + 1, axis] -= step
+    return out
+
+
 def _check(q, robot, checker, base_ok, arm_check) -> str:
     """Why the pre-grasp q is not a usable stance ("" if it is)."""
     if not base_ok(q[:2]):
@@ -135,6 +149,11 @@ def _check(q, robot, checker, base_ok, arm_check) -> str:
         return "pre-grasp configuration in collision"
     if not ok[1]:
         return "the base cannot stand there with the arm folded (collision)"
+    near = checker.valid(np.vstack([base_pose_errors(q), base_pose_errors(arrive)]))
+    if not near[:6].all():
+        return "pre-grasp configuration in collision a base tracking error away"
+    if not near[6:].all():
+        return "the base cannot stand there with the arm folded (collision a tracking error away)"
     why = arm_check(q) if arm_check is not None else ""
     return f"pre-grasp: {why}" if why else ""
 
