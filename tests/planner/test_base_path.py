@@ -107,3 +107,21 @@ def test_escape_never_drives_into_the_fruit(robot, setting):
     # a fruit deep under the chassis is no start to escape from
     deep = planner.whole_body_checker([_fallen_fruit(scene, q, gap=-0.05)], None)
     assert not deep.escape_valid(q[None], back[None], 0.01)[0]
+
+
+def test_the_base_drives_the_yaws_its_shortcut_checked(robot):
+    """Trellis seed 2001: the shortcut checked its segments at the yaws blended over the grid
+    path, then the path was re-blended over the shortcut's length and failed its final check
+    (segment 3/6): the oracle called tomato_0_1 unreachable while an episode, coming from
+    elsewhere, picked it."""
+    scene = generators.generate("trellis", 2001)
+    planner = PickPlanner(robot, scene, "de-astar", 2001)
+    tomato = next(f for f in scene.fruit if f.name == "tomato_0_1")
+    checker = planner.whole_body_checker([tomato], None)
+    b = scene.base_start
+    q = robot.configuration(b.x, b.y, b.yaw)
+    plan = planner.base.plan(q, np.array([1.6002, -0.4133, 2.8502]), checker)
+    assert plan.solved, plan.reason
+    full = np.tile(q, (len(plan.waypoints), 1))
+    full[:, :3] = plan.waypoints
+    assert checker.edges_valid(full[:-1], full[1:], 0.005).all()
