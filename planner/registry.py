@@ -4,11 +4,12 @@
 |---|---|
 | astar | classic lattice A* (0.4 rad): axis moves, optimal (w = 1), eager checks, one way |
 | improved-astar | lazy, weighted (w = 3), bidirectional lattice A*, diagonal moves, shots |
-| de-astar | improved-astar, then shortcutting, then DE refinement (the product default) |
+| de-astar | improved-astar (RRT-Connect where it stalls), shortcutting, DE (product default) |
+| rrt-connect | our RRT-Connect alone, on the batched checker (de-astar's fallback stage) |
+| ompl-rrtconnect | OMPL RRTConnect + simplifyMax (only when `ompl` imports: `baselines` extra) |
 
 Measured on the public MBM scenarios (scripts/bench_mbm.py): `astar` solves 1 of the first
 10 problems per scenario within 1 s; `de-astar` solves all 296 valid ones.
-| ompl-rrtconnect | OMPL RRTConnect + simplifyMax (only when `ompl` imports: `baselines` extra) |
 
 `make_planner(name, **options)` builds one; an option goes to every stage whose options have a
 field of that name (e.g. step=0.2 to the search, generations=10 to DE); unknown ones are an error.
@@ -22,6 +23,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from planner.de_refine import DEOptions, DERefiner
+from planner.hybrid_search import HybridOptions, HybridSearch
 from planner.lattice_astar import CLASSIC, LatticeAStar, LatticeOptions
 from planner.path import path_length, path_valid
 from planner.problem import (
@@ -34,6 +36,7 @@ from planner.problem import (
     unknown_options,
     with_overrides,
 )
+from planner.rrt_connect import RRTConnect, RRTOptions
 from planner.shortcut import ShortcutOptions, Shortcutter
 
 
@@ -133,12 +136,16 @@ def _improved(**options: Any) -> Planner:
 
 
 def _de_astar(**options: Any) -> Planner:
-    kinds = (LatticeOptions, ShortcutOptions, DEOptions)
+    kinds = (HybridOptions, ShortcutOptions, DEOptions)
     reason = unknown_options(options, *(k() for k in kinds))
     if reason:
         raise ValueError(reason)
     search, cut, de = (_pick(k, options) for k in kinds)
-    return Pipeline("de-astar", LatticeAStar(search), [Shortcutter(cut), DERefiner(de)])
+    return Pipeline("de-astar", HybridSearch(search), [Shortcutter(cut), DERefiner(de)])
+
+
+def _rrt(**options: Any) -> Planner:
+    return RRTConnect(RRTOptions(**options))
 
 
 def _ompl(**options: Any) -> Planner:
@@ -151,6 +158,7 @@ PLANNERS: dict[str, Callable[..., Planner]] = {
     "astar": _astar,
     "improved-astar": _improved,
     "de-astar": _de_astar,
+    "rrt-connect": _rrt,
 }
 try:
     import ompl  # noqa: F401
