@@ -21,9 +21,12 @@ from planner.rrt_connect import RRTConnect, RRTOptions
 
 @dataclass(frozen=True)
 class HybridOptions(LatticeOptions):
-    """The lattice's options, plus when it counts as stalled and RRT-Connect's step and cap."""
+    """The lattice's options, plus when it counts as stalled and RRT-Connect's step and cap.
 
-    stall_expansions: int = 2000
+    The lattice solves every MBM problem it solves within 393 expansions (median 10-30), so
+    500 leaves them all to it. RRT-Connect's step is OMPL's rule (`RRTOptions`)."""
+
+    stall_expansions: int = 500
     range: float | None = None
     rrt_iterations: int = 20000
 

@@ -2,8 +2,10 @@
 answer where the lattice stalls (a 0.4 rad lattice cannot thread a thin shelf or a bar gap).
 
 Two trees, one from the start and one from every goal; each iteration samples a configuration
-uniformly in the joint box, EXTENDs one tree one step (at most `range`, L2) toward it and, if that
-step is free, CONNECTs the other tree toward the new node as far as it goes. Checks are batched:
+uniformly in the joint box, EXTENDs one tree one step (at most `range`, L2) toward it, as far as
+the step is free (OMPL's EXTEND drops a step that is not free in full: from a start boxed in by
+branches that tree hardly grows), and CONNECTs the other tree toward the new node as far as it
+goes. Checks are batched:
 the whole CONNECT chain (steps of `range` up to the target) goes to one `edges_valid` call and
 the valid prefix is kept. Work is counted, never timed: an iteration is one expansion, the
 query's `Budget.max_expansions` (less what an earlier stage spent) and `max_iterations` bound it;
@@ -36,17 +38,21 @@ from planner.problem import (
 class RRTOptions:
     """`range`: the longest EXTEND step (L2, rad; None: 0.2 x the joint box's diagonal, OMPL's
     rule); `max_iterations`: iterations at most (the budget may stop it earlier);
-    `search_resolution`: the edge check step (max-norm, rad)."""
+    `search_resolution`: the edge check step (max-norm, rad); `substep` (L2, rad): an EXTEND
+    that hits an obstacle keeps its free part, to the last free point this far apart."""
 
     range: float | None = None
     max_iterations: int = 20000
     search_resolution: float = 1.0 / 64.0
+    substep: float = 0.25
 
     def __post_init__(self) -> None:
         if self.range is not None and not self.range > 0:
             raise ValueError(f"range must be > 0, got {self.range}")
         if self.max_iterations < 1 or not self.search_resolution > 0:
             raise ValueError("max_iterations must be >= 1 and search_resolution > 0")
+        if not self.substep > 0:
+            raise ValueError(f"substep must be > 0, got {self.substep}")
 
 
 class _Tree:
@@ -117,8 +123,9 @@ class RRTConnect:
             iterations += 1
             target = rng.uniform(lo, hi)
             near = grow.nearest(target)
-            q_new = _steer(grow.q[near], target, step)
-            if not checker.edges_valid(grow.q[near][None], q_new[None], res)[0]:
+            q_new = _free_prefix(grow.q[near], _steer(grow.q[near], target, step), opts.substep,
+                                 checker, res)  # fmt: skip
+            if q_new is None:
                 grow, other = other, grow
                 continue
             v = grow.add(q_new, near)
@@ -143,6 +150,16 @@ def _steer(a: np.ndarray, b: np.ndarray, step: float) -> np.ndarray:
     d = b - a
     n = float(np.linalg.norm(d))
     return b.copy() if n <= step else a + d * (step / n)
+
+
+def _free_prefix(a, b, substep, checker, res) -> np.ndarray | None:
+    """The farthest of the points `substep` apart from a to b that a free straight move from a
+    reaches (all judged in one batched call), or None if not even the first."""
+    n = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / substep)))
+    pts = a + (b - a) * (np.arange(n + 1) / n)[:, None]
+    ok = checker.edges_valid(pts[:-1], pts[1:], res)
+    free = n if ok.all() else int(np.argmin(ok))
+    return pts[free] if free > 0 else None
 
 
 def _connect(tree: _Tree, target: np.ndarray, step: float, checker, res: float) -> int | None:
