@@ -88,7 +88,7 @@ class HybridSearch:
             {"search": first.stats.total_seconds, "rrt": second.stats.total_seconds},
         )
         if second.solved:
-            stats.lengths["search"] = second.stats.lengths["rrt"]
+            stats.lengths["search"] = second.stats.lengths["search"]
             return PlanResult(Status.SOLVED, second.waypoints, "", stats, self.name)
         why = f"lattice: {first.reason}; rrt-connect: {second.reason}"
         return PlanResult.failed(second.status, why, problem.checker.dof, stats=stats,

@@ -136,10 +136,10 @@ class RRTConnect:
                 break
             grow, other = other, grow
         secs = time.perf_counter() - t0
-        stats = PlanStats(iterations, checker.count, {"rrt": secs})
+        stats = PlanStats(iterations, checker.count, {"search": secs})
         if found is not None:
             found = _drop_repeats(found)
-            stats.lengths["rrt"] = path_length(found)
+            stats.lengths["search"] = path_length(found)
             return PlanResult(Status.SOLVED, found, "", stats, self.name)
         nodes = start_tree.n + goal_tree.n
         why = f"no connection after {iterations} iterations ({nodes} nodes)"

@@ -68,7 +68,14 @@ def test_de_astar_same_seed_same_path():
 
 def test_de_astar_statuses_pass_through():
     planner = make_planner("de-astar")
-    assert planner.plan(PlanProblem(walled_in(), START, GOAL)).status is Status.NO_PATH
+    # The lattice proves no lattice path, not no path: RRT-Connect then spends the budget.
+    sealed = planner.plan(PlanProblem(walled_in(), START, GOAL, Budget(max_expansions=1500)))
+    assert sealed.status is Status.BUDGET_EXHAUSTED and sealed.stats.expanded == 1500
+    assert "not reachable on the 0.4 rad lattice" in sealed.reason and "rrt" in sealed.reason
+    assert (
+        make_planner("improved-astar").plan(PlanProblem(walled_in(), START, GOAL)).status
+        is Status.NO_PATH
+    )
     tight = planner.plan(PlanProblem(walled_in(), START, GOAL, Budget(max_expansions=2)))
     assert tight.status is Status.BUDGET_EXHAUSTED
     odd = planner.plan(PlanProblem(wall_world(), START, GOAL, options={"nope": 1}))
