@@ -36,6 +36,7 @@ __all__ = [
     "Refiner",
     "Status",
     "input_reason",
+    "query_options",
 ]
 
 
@@ -143,6 +144,16 @@ def input_reason(problem: PlanProblem) -> str:
     if not (ok[1:] & ~outside).any():
         return "goal is in collision" if len(outside) == 1 else "every goal is in collision"
     return ""
+
+
+def query_options(problem: PlanProblem, options: Any) -> tuple[Any, str]:
+    """`options` with the query's overrides, and why the query is bad input ("" if it is not):
+    `input_reason`, an override no field of `options` has, or a value `options` rejects."""
+    reason = input_reason(problem) or unknown_options(problem.options, options)
+    try:
+        return with_overrides(options, problem.options), reason
+    except ValueError as exc:
+        return options, reason or str(exc)
 
 
 def edge_samples(a: np.ndarray, b: np.ndarray, resolution: float) -> int:

@@ -28,9 +28,7 @@ from planner.problem import (
     PlanResult,
     PlanStats,
     Status,
-    input_reason,
-    unknown_options,
-    with_overrides,
+    query_options,
 )
 
 
@@ -96,11 +94,7 @@ class RRTConnect:
     def plan(self, problem: PlanProblem) -> PlanResult:
         t0 = time.perf_counter()
         dof = problem.checker.dof
-        reason = input_reason(problem) or unknown_options(problem.options, self.options)
-        try:
-            opts = with_overrides(self.options, problem.options)
-        except ValueError as exc:
-            reason = reason or str(exc)
+        opts, reason = query_options(problem, self.options)
         if reason:
             return PlanResult.failed(Status.BAD_INPUT, reason, dof, planner=self.name)
         checker = CountingChecker(problem.checker)
