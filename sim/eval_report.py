@@ -7,6 +7,7 @@ import math
 import re
 from collections import Counter
 
+from planner.pick.reach_oracle import reason_class as stance_reason_class
 from sim.eval_stats import GroupSummary, PairedDiff, paired, summarise, wilson
 
 
@@ -159,11 +160,9 @@ def _oracle_table(rows: list[dict]) -> list[str]:
 
 def reason_class(reason: str) -> str:
     """A failure reason without its particulars (counts, distances, body names)."""
-    text = re.sub(r"\([^)]*\)", "", reason)
-    if text.startswith("robot touched"):
+    if re.sub(r"\([^)]*\)", "", reason).startswith("robot touched"):
         return "robot touched an obstacle"
-    text = re.sub(r"\d+(\.\d+)?", "#", text)
-    return " ".join(text.split()) or "unknown"
+    return stance_reason_class(reason)
 
 
 def _reasons(rows: list[dict]) -> list[str]:
