@@ -29,6 +29,7 @@ from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
 __all__ = [
     "Budget",
     "CountingChecker",
+    "Finisher",
     "PlanProblem",
     "PlanResult",
     "PlanStats",
@@ -114,6 +115,16 @@ class Refiner(Protocol):
     name: str
 
     def refine(self, path: np.ndarray, problem: PlanProblem) -> PlanResult: ...
+
+
+class Finisher(Protocol):
+    """Improves a path and checks the result at `problem.resolution` itself: SOLVED means the
+    returned path passed that check; failed means it could not vouch for any path (its input
+    fails there) and the caller re-checks what it has."""
+
+    name: str
+
+    def finish(self, path: np.ndarray, problem: PlanProblem) -> PlanResult: ...
 
 
 def input_reason(problem: PlanProblem) -> str:

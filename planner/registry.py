@@ -4,7 +4,7 @@
 |---|---|
 | astar | classic lattice A* (0.4 rad): axis moves, optimal (w = 1), eager checks, one way |
 | improved-astar | lazy, weighted (w = 3), bidirectional lattice A*, diagonal moves, shots |
-| de-astar | improved-astar (RRT-Connect where it stalls), shortcutting, DE (product default) |
+| de-astar | improved-astar (RRT-Connect where it stalls), shortcut, DE, tightening (default) |
 | rrt-connect | our RRT-Connect alone, on the batched checker (de-astar's fallback stage) |
 | ompl-rrtconnect | OMPL RRTConnect + simplifyMax (only when `ompl` imports: `baselines` extra) |
 
@@ -28,6 +28,7 @@ from planner.lattice_astar import CLASSIC, LatticeAStar, LatticeOptions
 from planner.path import path_length, path_valid
 from planner.problem import (
     CountingChecker,
+    Finisher,
     Planner,
     PlanProblem,
     PlanResult,
@@ -38,6 +39,7 @@ from planner.problem import (
 )
 from planner.rrt_connect import RRTConnect, RRTOptions
 from planner.shortcut import ShortcutOptions, Shortcutter
+from planner.tighten import Tightener, TightenOptions
 
 
 class Pipeline:
@@ -49,13 +51,21 @@ class Pipeline:
     that fails, the whole pipeline runs again with every stage checking at the dense
     resolution itself. So a returned path always passes the dense re-check. Stats: seconds
     and lengths per stage ("recheck" is the final dense pass), counts summed; a stage whose
-    path was rejected gets the length of the path returned instead."""
+    path was rejected gets the length of the path returned instead.
 
-    def __init__(self, name: str, search: Planner, refiners: Sequence[Refiner]):
+    A `finisher` (optional) works at the dense resolution on the last stage's path and checks
+    its own result there: when it can vouch for it, that is the answer and the re-check is
+    not run again; when it cannot (its input fails the dense check), the re-check and its
+    fallbacks above find a path that passes, and the finisher starts again from that one."""
+
+    def __init__(self, name: str, search: Planner, refiners: Sequence[Refiner],
+                 finisher: Finisher | None = None):  # fmt: skip
         self.name, self.search, self.refiners = name, search, list(refiners)
+        self.finisher = finisher
 
     def stage_options(self) -> list[Any]:
-        return [s.options for s in (self.search, *self.refiners)]
+        stages = (self.search, *self.refiners, *([self.finisher] if self.finisher else []))
+        return [s.options for s in stages]
 
     def plan(self, problem: PlanProblem) -> PlanResult:
         t0 = time.perf_counter()
@@ -66,10 +76,14 @@ class Pipeline:
         only = {f.name for f in dataclasses.fields(self.search.options)}
         coarse = with_overrides(self.search.options, problem.options).search_resolution
         if problem.resolution >= coarse:
-            return self._stages(problem, only, t0)[0]
+            result = self._stages(problem, only, t0)[0]
+            return self._finish(result, problem, t0) or result
         result, paths = self._stages(dataclasses.replace(problem, resolution=coarse), only, t0)
         if not result.solved:
             return result
+        finished = self._finish(result, problem, t0)
+        if finished is not None:
+            return finished
         t1 = time.perf_counter()
         checker = CountingChecker(problem.checker)
         ok = next((i for i in range(len(paths) - 1, -1, -1)
@@ -81,10 +95,28 @@ class Pipeline:
             again = self._stages(problem, only, t0)[0]
             again.stats.seconds["recheck"] = stats.seconds["recheck"]
             again.stats.configs_checked += stats.configs_checked
-            return again
+            return self._finish(again, problem, t0) or again
         for name, _ in paths[ok + 1 :]:
             stats.lengths[name] = path_length(paths[ok][1])
-        return dataclasses.replace(result, waypoints=paths[ok][1])
+        result = dataclasses.replace(result, waypoints=paths[ok][1])
+        return self._finish(result, problem, t0) or result
+
+    def _finish(self, result: PlanResult, problem: PlanProblem, t0: float) -> PlanResult | None:
+        """The finisher's path when it vouches for it at `problem.resolution`; else None (its
+        time and checks still go into `result`'s stats)."""
+        left = _time_left(problem, t0)
+        if self.finisher is None or not result.solved or (left is not None and left <= 0):
+            return None
+        budget = dataclasses.replace(problem.budget, max_seconds=left)
+        done = self.finisher.finish(result.waypoints, dataclasses.replace(problem, budget=budget))
+        stats = result.stats
+        stats.configs_checked += done.stats.configs_checked
+        for name, seconds in done.stats.seconds.items():  # a second try adds to the first
+            stats.seconds[name] = stats.seconds.get(name, 0.0) + seconds
+        if not done.solved:
+            return None
+        stats.lengths.update(done.stats.lengths)
+        return dataclasses.replace(result, waypoints=done.waypoints)
 
     def _stages(self, problem: PlanProblem, only: set[str], t0: float):
         """Search and refine at `problem.resolution`: the result and each stage's path."""
@@ -135,13 +167,20 @@ def _improved(**options: Any) -> Planner:
     return LatticeAStar(LatticeOptions(**options), "improved-astar")
 
 
+DE_ASTAR_DEFAULTS: dict[str, Any] = {"rounds": 0}
+"""Where de-astar differs from its stages' own defaults: tightening does what the random
+shortcut rounds did, better and cheaper (MBM, 395 problems: the same mean lengths or shorter
+at fewer configurations checked), so only the greedy shortcut pass runs."""
+
+
 def _de_astar(**options: Any) -> Planner:
-    kinds = (HybridOptions, ShortcutOptions, DEOptions)
+    kinds = (HybridOptions, ShortcutOptions, DEOptions, TightenOptions)
     reason = unknown_options(options, *(k() for k in kinds))
     if reason:
         raise ValueError(reason)
-    search, cut, de = (_pick(k, options) for k in kinds)
-    return Pipeline("de-astar", HybridSearch(search), [Shortcutter(cut), DERefiner(de)])
+    search, cut, de, taut = (_pick(k, {**DE_ASTAR_DEFAULTS, **options}) for k in kinds)
+    refiners = [Shortcutter(cut), DERefiner(de)]
+    return Pipeline("de-astar", HybridSearch(search), refiners, Tightener(taut))
 
 
 def _rrt(**options: Any) -> Planner:

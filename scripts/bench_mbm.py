@@ -5,7 +5,8 @@ Runs every scenario file it finds in ../shared/benchmarks/mbm (or --mbm-dir) wit
 stage alone) and `ompl-rrtconnect`, interleaved per problem on the same checker, then prints:
 the per-scenario table (the reference layout), the targets (solved, within 1 s, median total
 time and mean length as ratios to OMPL's, re-check failures), the ablation of de-astar's stages
-(lattice A* raw, RRT-Connect where the lattice stalled, + shortcut, + DE; cumulative time), and
+(lattice A* raw, RRT-Connect where the lattice stalled, + shortcut, + DE, + tighten;
+cumulative time), and
 the classic lattice A* (`astar`) on the first --astar-limit problems with a 1 s budget.
 
     .venv/bin/python scripts/bench_mbm.py [--limit N] [--time-limit S] [--out-dir DIR]
@@ -81,7 +82,7 @@ def ablation(rows: list[dict], names: list[str]) -> str:
     lines = ["| scenario | stage | median cumulative ms | mean length (rad) |", "|---|---|---|---|"]
     for scenario in names:
         ours = [r for r in _solved(rows, OURS) if r["scenario"] == scenario]
-        search, rrt, cut = (_col(ours, f"{s}_s") for s in ("search", "rrt", "shortcut"))
+        search, rrt, cut, de = (_col(ours, f"{s}_s") for s in ("search", "rrt", "shortcut", "de"))
         stalled = int(sum(r["rrt_s"] != "" for r in ours))
         stages = [
             (
@@ -90,7 +91,8 @@ def ablation(rows: list[dict], names: list[str]) -> str:
                 _f(ours, "search_length"),
             ),
             ("+ shortcut", search + rrt + cut, _f(ours, "shortcut_length")),
-            ("+ DE (+ final re-check)", _f(ours, "time_s"), _f(ours, "length")),
+            ("+ DE", search + rrt + cut + de, _f(ours, "de_length")),
+            ("+ tighten (+ any re-check)", _f(ours, "time_s"), _f(ours, "length")),
         ]
         for name, t, length in stages:
             ms, rad = np.median(t) * 1e3, np.mean(length)

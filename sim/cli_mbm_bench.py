@@ -28,7 +28,7 @@ from sim import provenance
 from sim.errors import InputError
 
 RECHECK_RAD = 0.005
-STAGES = ("search", "rrt", "shortcut", "de")
+STAGES = ("search", "rrt", "shortcut", "de", "recheck", "tighten")
 COLUMNS = (
     ["scenario", "index", "planner", "valid", "solved", "status", "time_s", "length"]
     + ["recheck_ok", "ends_ok"]

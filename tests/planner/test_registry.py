@@ -26,9 +26,10 @@ def test_names_and_errors():
 
 
 def test_options_reach_their_stage():
-    p = make_planner("de-astar", step=0.2, rounds=5, generations=3)
-    search, (cut, de) = p.search, p.refiners
+    p = make_planner("de-astar", step=0.2, rounds=5, generations=3, tighten_rounds=1)
+    search, (cut, de), taut = p.search, p.refiners, p.finisher
     assert search.options.step == 0.2 and cut.options.rounds == 5 and de.options.generations == 3
+    assert taut.options.tighten_rounds == 1
     assert make_planner("astar").options.weight == 1.0
 
 
@@ -50,12 +51,18 @@ def test_every_planner_solves_ends_exactly_and_reports_bad_input(name):
         assert bad.status is Status.BAD_INPUT and reason in bad.reason
 
 
-def test_de_astar_stages_shorten_and_the_result_is_rechecked():
+def test_de_astar_stages_shorten_and_the_finisher_checks_the_result():
     result = make_planner("de-astar").plan(PlanProblem(wall_world(), START, GOAL, seed=2))
     s = result.stats
-    assert list(s.seconds) == ["search", "shortcut", "de", "recheck"]
-    assert s.lengths["search"] >= s.lengths["shortcut"] >= s.lengths["de"]
-    assert s.lengths["de"] == pytest.approx(path_length(result.waypoints))
+    # the tightener checks its own path at the dense resolution ("recheck" only runs where
+    # its input failed there)
+    assert list(s.seconds)[:4] == ["search", "shortcut", "de", "tighten"]
+    assert s.lengths["search"] >= s.lengths["shortcut"] >= s.lengths["de"] >= s.lengths["tighten"]
+    assert s.lengths["tighten"] == pytest.approx(path_length(result.waypoints))
+    assert path_valid(wall_world(), result.waypoints, 0.005)
+    # around the wall's top corners (+-0.05, 0.6) the shortest path is 2 * 0.75 + 0.1; three
+    # rounds of tightening take de's 2.09 to within 6 % of it
+    assert 1.6 <= path_length(result.waypoints) < 1.6 * 1.06 < s.lengths["de"]
     assert s.total_seconds > 0
 
 
@@ -92,3 +99,6 @@ def test_de_astar_result_passes_the_dense_check_when_coarse_stages_miss_a_thin_w
         result = planner.plan(PlanProblem(world, START, GOAL, seed=seed))
         assert result.solved and path_valid(world, result.waypoints, 0.005)
         assert (result.waypoints[:, 1] > 0.6).any()
+        # the coarse path failed the dense check, so the tightener could not vouch for it:
+        # the re-check found one that passes and the tightener started again from there
+        assert "recheck" in result.stats.seconds and "tighten" in result.stats.lengths
