@@ -278,14 +278,8 @@ class PickEpisode:
         if reason:
             return self._fail(out, reason)
         out.stage = "drop"
-        drop = self.planner.drop_configuration(
-            self.exec.q(), self.others(), fruit, self.rng, payload, self._bin_contents()
-        )
-        if drop is None:  # recover() lets go of the fruit and waits for it to fall
-            self.ik_failures += 1
-            return self._fail(out, "no collision-free IK solution over the bin")
-        reason = self.motion.move_arm(drop, out, None, "drop", payload)
-        if reason:
+        reason = self._to_drop(fruit, payload, out)
+        if reason:  # recover() lets go of the fruit and waits for it to fall
             return self._fail(out, reason)
         self._release(fruit)
         self.exec.hold(RELEASE_WAIT_S)
@@ -346,6 +340,28 @@ class PickEpisode:
             return f"retreat: stopped, {res.stopped_by}"
         self.motion.arm_history.append(res.executed)
         return ""
+
+    def _to_drop(self, fruit: Fruit, payload: Payload, out: FruitOutcome) -> str:
+        """The held fruit to over the bin. Where the planner finds no arm path from where the
+        pull left the arm (it tried its whole budget), the arm goes home with the fruit first
+        and then to a drop configuration chosen from there. "" when it got there."""
+        reason = ""
+        for stage in ("drop", "drop from home"):
+            if stage != "drop":
+                self._event(f"{fruit.name}: {reason}; carrying the fruit home first", "WARN")
+                home = self.motion.move_arm(self.planner.home, out, None, stage, payload)
+                if home:
+                    return f"{reason}; then {home}"
+            drop = self.planner.drop_configuration(
+                self.exec.q(), self.others(), fruit, self.rng, payload, self._bin_contents()
+            )
+            if drop is None:
+                self.ik_failures += 1
+                return "no collision-free IK solution over the bin"
+            reason = self.motion.move_arm(drop, out, None, stage, payload)
+            if "arm planning failed" not in reason:
+                return reason
+        return reason
 
     def recover(self, fruit: Fruit | None) -> str:
         """Bring the arm home after a failed pick (suction off first). A start the planner

@@ -257,7 +257,9 @@ class PickPlanner:
         def drive_check(stance_q: np.ndarray) -> str:
             plan = self.base.plan(q, stance_q[:3], drive_checker)
             self._base_plans[tuple(np.round(stance_q[:3], 9))] = plan
-            return "" if plan.solved else plan.reason
+            if not plan.solved:
+                return plan.reason
+            return self._pregrasp_reach(stance_q, hanging)
 
         def arm_check(stance_q: np.ndarray) -> str:
             # The target fruit is an obstacle here: the arm moves to the pre-grasp with the
@@ -285,6 +287,19 @@ class PickPlanner:
             out = self._wide_stance(fruit, q, hanging, out, checker, drive_check, arm_check)
         self.timer.add("stance", time.perf_counter() - t0)
         return out
+
+    def _pregrasp_reach(self, stance_q: np.ndarray, hanging: list[Fruit]) -> str:
+        """Why the arm, folded at home over the stance's base pose, has no path to the stance's
+        pre-grasp ("" if it has one): the motion the episode runs once the base is there (every
+        fruit, the target too, an obstacle). An IK solution can sit in a pocket of the free
+        space that the arm cannot enter from home with the base held there."""
+        start = np.asarray(stance_q, dtype=float).copy()
+        arm = self.robot.arm_slice
+        start[arm] = self.home
+        plan = self.arm_path(start, stance_q[arm], hanging, None)
+        if plan.solved:
+            return ""
+        return f"no arm path from home to the pre-grasp ({plan.status.value})"
 
     def _wide_stance(self, fruit, q, hanging, failure, checker, drive_check, arm_check):
         """When the usual candidates all fail: the reachability oracle's search (approach axes
