@@ -22,11 +22,10 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from planner.de_refine import DEOptions, DERefiner
-from planner.hybrid_search import HybridOptions, HybridSearch
-from planner.lattice_astar import CLASSIC, LatticeAStar, LatticeOptions
-from planner.path import path_length, path_valid
-from planner.problem import (
+from picksim.planner.arm.hybrid_search import HybridOptions, HybridSearch
+from picksim.planner.arm.lattice_astar import CLASSIC, LatticeAStar, LatticeOptions
+from picksim.planner.arm.path import path_length, path_valid
+from picksim.planner.arm.problem import (
     CountingChecker,
     Finisher,
     Planner,
@@ -37,9 +36,10 @@ from planner.problem import (
     unknown_options,
     with_overrides,
 )
-from planner.rrt_connect import RRTConnect, RRTOptions
-from planner.shortcut import ShortcutOptions, Shortcutter
-from planner.tighten import Tightener, TightenOptions
+from picksim.planner.arm.rrt_connect import RRTConnect, RRTOptions
+from picksim.planner.smoothing.de_refine import DEOptions, DERefiner
+from picksim.planner.smoothing.shortcut import ShortcutOptions, Shortcutter
+from picksim.planner.smoothing.tighten import Tightener, TightenOptions
 
 
 class Pipeline:
@@ -188,7 +188,7 @@ def _rrt(**options: Any) -> Planner:
 
 
 def _ompl(**options: Any) -> Planner:
-    from planner.ompl_rrtconnect import OmplOptions, OmplRRTConnect
+    from picksim.planner.arm.ompl_rrtconnect import OmplOptions, OmplRRTConnect
 
     return OmplRRTConnect(OmplOptions(**options))
 

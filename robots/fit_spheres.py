@@ -26,11 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from robots.sphere_fit import fit_link, rounded_spheres
-from robots.sphere_fit_report import format_table, link_report
-from robots.sphere_fit_settings import SEED, SPHERE_COUNTS, fit_settings
-from robots.sphere_fit_surface import link_geoms, link_surface
-from robots.ur5_source import UR5_LINKS, ur5_collision_mesh
+from picksim.robots.sphere_fit import fit_link, rounded_spheres
+from picksim.robots.sphere_fit_report import format_table, link_report
+from picksim.robots.sphere_fit_settings import SEED, SPHERE_COUNTS, fit_settings
+from picksim.robots.sphere_fit_surface import link_geoms, link_surface
+from picksim.robots.ur5_source import UR5_LINKS, ur5_collision_mesh
 
 OUTPUT = Path(__file__).parent / "data" / "spheres.json"
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from robots.robot import Robot
+from picksim.robots.robot import Robot
 
 DAMPING = 1e-2
 MIN_DAMPING = 1e-9

@@ -12,8 +12,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from robots.pinocchio_model import TCP_FRAME
-from robots.robot import Robot
+from picksim.robots.pinocchio_model import TCP_FRAME
+from picksim.robots.robot import Robot
 
 _SLIDE_AXES = {"PX": (1, 0, 0), "PY": (0, 1, 0), "PZ": (0, 0, 1)}
 _HINGE_AXES = {"RX": (1, 0, 0), "RY": (0, 1, 0), "RZ": (0, 0, 1)}

@@ -11,8 +11,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from robots import parts
-from robots.limits import (
+from picksim.robots import parts
+from picksim.robots.limits import (
     ARM_ACCELERATION,
     BASE_ACCELERATION,
     BASE_EFFORT,
@@ -20,7 +20,7 @@ from robots.limits import (
     BASE_POSITION_RANGE_M,
     BASE_VELOCITY,
 )
-from robots.ur5_source import share_dir, ur5_urdf
+from picksim.robots.ur5_source import share_dir, ur5_urdf
 
 BASE_FRAME = "mobile_base"
 TOOL_FRAME = "tool"

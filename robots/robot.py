@@ -8,10 +8,10 @@ from functools import cache
 import numpy as np
 import pinocchio as pin
 
-from robots.limits import BASE_JOINTS, JointLimits
-from robots.pinocchio_model import TCP_FRAME, acceleration_limits, build_pinocchio_model
-from robots.srdf import disabled_collision_pairs
-from robots.ur5_source import UR5_JOINTS, ur5_srdf
+from picksim.robots.limits import BASE_JOINTS, JointLimits
+from picksim.robots.pinocchio_model import TCP_FRAME, acceleration_limits, build_pinocchio_model
+from picksim.robots.srdf import disabled_collision_pairs
+from picksim.robots.ur5_source import UR5_JOINTS, ur5_srdf
 
 HOME_ARM_Q = np.array([0.0, -2.2, 2.3, -1.67, -1.5708, 0.0])
 """The folded arm pose the robot starts and drives in: tool over the base, inside its footprint."""

@@ -27,7 +27,7 @@ from scipy.cluster.vq import kmeans2
 from scipy.optimize import minimize
 from scipy.spatial import ConvexHull, QhullError
 
-from robots.sphere_fit_settings import (
+from picksim.robots.sphere_fit_settings import (
     BOUNDARY_DIRECTIONS,
     CLIMB_STEPS,
     COVER_ROUNDS,
@@ -37,7 +37,7 @@ from robots.sphere_fit_settings import (
     RESTARTS,
     ROUND_DECIMALS,
 )
-from robots.sphere_fit_surface import LinkSurface, interior_points
+from picksim.robots.sphere_fit_surface import LinkSurface, interior_points
 
 
 class Spheres(NamedTuple):

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from robots.parts import PartGeom
-from robots.sphere_fit_settings import CELL_M
+from picksim.robots.parts import PartGeom
+from picksim.robots.sphere_fit_settings import CELL_M
 
 
 def box_corners(g: PartGeom) -> np.ndarray:

@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from robots.sphere_fit import SPHERE_DIRECTIONS, Spheres
-from robots.sphere_fit_settings import SURFACE_SAMPLES
-from robots.sphere_fit_surface import LinkSurface, interior_points, union_volume
+from picksim.robots.sphere_fit import SPHERE_DIRECTIONS, Spheres
+from picksim.robots.sphere_fit_settings import SURFACE_SAMPLES
+from picksim.robots.sphere_fit_surface import LinkSurface, interior_points, union_volume
 
 
 def link_report(surface: LinkSurface, spheres: Spheres, rng: np.random.Generator) -> dict[str, Any]:

@@ -18,9 +18,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from robots.parts import BASE_GEOMS, TOOL_GEOMS, PartGeom, bin_geoms
-from robots.sphere_fit_mesh import bisect_triangles, sample_triangles, signed_volume, winding_number
-from robots.sphere_fit_primitives import (
+from picksim.robots.parts import BASE_GEOMS, TOOL_GEOMS, PartGeom, bin_geoms
+from picksim.robots.sphere_fit_mesh import (
+    bisect_triangles,
+    sample_triangles,
+    signed_volume,
+    winding_number,
+)
+from picksim.robots.sphere_fit_primitives import (
     inside_part,
     pad_cells,
     part_bounds,
@@ -28,9 +33,9 @@ from robots.sphere_fit_primitives import (
     part_volume,
     sample_parts,
 )
-from robots.sphere_fit_settings import CELL_M, INTERIOR_GRID_POINTS, VOLUME_GRID_POINTS
-from robots.stl import read_stl
-from robots.ur5_source import ur5_collision_mesh
+from picksim.robots.sphere_fit_settings import CELL_M, INTERIOR_GRID_POINTS, VOLUME_GRID_POINTS
+from picksim.robots.stl import read_stl
+from picksim.robots.ur5_source import ur5_collision_mesh
 
 
 class LinkSurface(NamedTuple):

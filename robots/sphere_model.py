@@ -41,7 +41,7 @@ class SphereModel:
 @cache
 def load_sphere_model() -> SphereModel:
     """Read `robots/data/spheres.json` (cached: the model is immutable)."""
-    doc = json.loads(resources.files("robots.data").joinpath(DATA_FILE).read_text())
+    doc = json.loads(resources.files("picksim.robots.data").joinpath(DATA_FILE).read_text())
     links = tuple(doc["links"])
     return SphereModel(
         links=links,

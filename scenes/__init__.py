@@ -4,9 +4,9 @@
 that importing `scenes` does not need MuJoCo) turns a Scene into MuJoCo bodies.
 """
 
-from scenes.generators import DEFAULT_SCENE, GENERATORS, generate
-from scenes.geometry import aabb, quat_to_matrix, signed_distance
-from scenes.io import (
+from picksim.scenes.generators import DEFAULT_SCENE, GENERATORS, generate
+from picksim.scenes.geometry import aabb, quat_to_matrix, signed_distance
+from picksim.scenes.io import (
     dumps_scene,
     load_scene,
     loads_scene,
@@ -14,7 +14,7 @@ from scenes.io import (
     scene_from_dict,
     scene_to_dict,
 )
-from scenes.model import (
+from picksim.scenes.model import (
     KINDS,
     SHAPES,
     BasePose,
@@ -25,7 +25,7 @@ from scenes.model import (
     Primitive,
     Scene,
 )
-from scenes.validate import SCHEMA_VERSION, SceneError, validate_scene
+from picksim.scenes.validate import SCHEMA_VERSION, SceneError, validate_scene
 
 __all__ = [
     "DEFAULT_SCENE",

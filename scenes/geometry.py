@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenes.model import Primitive, Quat, Vec3
+from picksim.scenes.model import Primitive, Quat, Vec3
 
 
 def quat_to_matrix(quat: Quat | np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from scenes.model import (
+from picksim.scenes.model import (
     BasePose,
     Bin,
     FloorBounds,
@@ -24,7 +24,7 @@ from scenes.model import (
     Primitive,
     Scene,
 )
-from scenes.validate import SceneError, check_schema_version, validate_scene
+from picksim.scenes.validate import SceneError, check_schema_version, validate_scene
 
 JsonDict = dict[str, Any]
 

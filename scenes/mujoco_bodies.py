@@ -15,7 +15,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from scenes.model import Bin, Fruit, Heightfield, Primitive, Scene
+from picksim.scenes.model import Bin, Fruit, Heightfield, Primitive, Scene
 
 KIND_RGBA: dict[str, tuple[float, float, float, float]] = {
     "ground": (0.45, 0.42, 0.36, 1.0),

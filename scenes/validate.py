@@ -11,8 +11,17 @@ import math
 
 import numpy as np
 
-from scenes.geometry import signed_distance
-from scenes.model import KINDS, SHAPES, FloorBounds, Fruit, Heightfield, Primitive, Quat, Scene
+from picksim.scenes.geometry import signed_distance
+from picksim.scenes.model import (
+    KINDS,
+    SHAPES,
+    FloorBounds,
+    Fruit,
+    Heightfield,
+    Primitive,
+    Quat,
+    Scene,
+)
 
 SCHEMA_VERSION = 1
 """The scene file version this code reads and writes."""

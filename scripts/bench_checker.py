@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.coal_reference import CoalChecker
-from planner.mbm import load_scenario
-from planner.sphere_checker import SphereChecker
+from picksim.planner.collision.coal_reference import CoalChecker
+from picksim.planner.collision.sphere_checker import SphereChecker
+from picksim.planner.formats.mbm import load_scenario
 
 DEFAULT_MBM = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "mbm"
 IGNORE = [("fts_robotside", "wrist_2_link")]

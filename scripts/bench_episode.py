@@ -17,8 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from sim import provenance
-from sim.episode_job import process_robot, run_pick
+from picksim.sim import provenance
+from picksim.sim.evaluation.episode_job import process_robot, run_pick
 
 
 def run_one(seed: int, fruits: int, record: bool, planner: str) -> dict:

@@ -18,10 +18,10 @@ import os
 import statistics
 import time
 
-from sim import provenance
-from sim.episode_job import EpisodeSpec
-from sim.episode_metrics import TIMING_KEYS
-from sim.eval_backends import ONE_THREAD, run_specs
+from picksim.sim import provenance
+from picksim.sim.evaluation.episode_job import EpisodeSpec
+from picksim.sim.evaluation.episode_metrics import TIMING_KEYS
+from picksim.sim.evaluation.eval_backends import ONE_THREAD, run_specs
 
 
 def timed(specs: list[EpisodeSpec], backend: str, workers: int) -> tuple[float, float, dict, float]:

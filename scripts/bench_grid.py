@@ -29,9 +29,9 @@ import scipy.sparse as sp
 from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
 
-from planner.astar import VARIANTS, GridSearcher
-from planner.movingai import read_map, read_scen
-from sim.provenance import host
+from picksim.planner.formats.movingai import read_map, read_scen
+from picksim.planner.grid.astar import VARIANTS, GridSearcher
+from picksim.sim.provenance import host
 
 ARENA = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "movingai" / "arena.map"
 Query = tuple[tuple[int, ...], tuple[int, ...]]

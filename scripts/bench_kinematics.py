@@ -12,10 +12,10 @@ import time
 import mujoco
 import numpy as np
 
-from robots.ik import IKSolver, IKTarget
-from robots.mujoco_builder import add_robot_to_spec
-from robots.robot import load_robot
-from sim import provenance
+from picksim.robots.ik import IKSolver, IKTarget
+from picksim.robots.mujoco_builder import add_robot_to_spec
+from picksim.robots.robot import load_robot
+from picksim.sim import provenance
 
 
 def main() -> None:

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim import provenance
-from sim.cli_mbm_bench import bench, machine_line, summary, write_csv
+from picksim.sim import provenance
+from picksim.sim.cli.cli_mbm_bench import bench, machine_line, summary, write_csv
 
 MBM = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "mbm"
 OURS, OMPL = "de-astar", "ompl-rrtconnect"

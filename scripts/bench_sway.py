@@ -8,8 +8,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from sim import provenance
-from sim.episode_job import run_pick
+from picksim.sim import provenance
+from picksim.sim.evaluation.episode_job import run_pick
 
 
 def main() -> None:

@@ -3,8 +3,8 @@
     .venv/bin/python scripts/paper_table5.py [--seed 0] [--repeats 3] [--resolution 0.25]
 
 Two seeded terrains (`mountain`: Gaussian hills; `urban`: box buildings), voxelised by
-`planner.grid.voxel_grid` (up to 1 m above the highest point). Start: the ground voxel of column
-(0, 0); goal: 1 m above the ground of the far corner column (`planner.terrain_path`). Rows:
+`grid.occupancy.voxel_grid` (up to 1 m above the highest point). Start: the ground voxel of column
+(0, 0); goal: 1 m above the ground of the far corner column (`terrain.terrain_path`). Rows:
 improved A* (the product's `pruned` variant, 26-connected, no corner cutting); shortcut only
 (greedy line-of-sight shortcutting of that path on the voxel grid); DE + improved A* (DE/best/1/bin
 over the shortcut path's interior waypoints in continuous 3D); and, for reference, DE over the
@@ -12,7 +12,7 @@ A* path's corner points without shortcutting. Line of sight and DE's collision t
 3D DDA on the voxels (touching a blocked voxel is a collision); every path is then re-checked by
 that test and by dense point sampling (a quarter voxel). Overall cost f = w1 * Gamma + w2 * sigma,
 Gamma the length in voxels, sigma the sum of turning angles (rad); w1 = 1, w2 = 5 are ours (see
-`planner.terrain_path`). Times are process-CPU ms, best of `--repeats`, each row the sum of its
+`terrain.terrain_path`). Times are process-CPU ms, best of `--repeats`, each row the sum of its
 stages (A* search on a prepared searcher, shortcut, DE). The paper gives one pair of numbers for
 its terrain study, which is set beside both terrains.
 """
@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 from bench_grid import machine, print_table
 
-from planner.astar import GridSearcher
-from planner.terrain_path import (
+from picksim.planner.grid.astar import GridSearcher
+from picksim.planner.terrain.terrain_path import (
     W1,
     W2,
     TerrainDEOptions,
@@ -43,7 +43,7 @@ from planner.terrain_path import (
     terrain_problem,
     turning_angles,
 )
-from scenes.generators import generate
+from picksim.scenes.generators import generate
 
 PAPER = {"A*": (197.67, 247.39), "DE": (156.52, 201.44)}  # (length, overall cost)
 TERRAINS = ("mountain", "urban")

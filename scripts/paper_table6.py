@@ -5,7 +5,7 @@
 Ten seeded grid maps (20^2 to 50^2, 20-30% random obstacles, start and goal in opposite corners,
 8-connected, diagonal sqrt(2), no corner cutting). "Traditional" is classic A* (Euclidean h);
 "improved" is the paper's angle-cosine term at omega = 5 and 12, read literally (see
-planner.astar.variants); beside them the product's own improvements: the tight octile h, weighted
+grid.astar.variants); beside them the product's own improvements: the tight octile h, weighted
 A* (w2 = 1.5) and jump-point pruning. Visited nodes = expanded nodes; times are process CPU
 milliseconds, best of `--repeats`. The paper prints per-map values we do not have: only its
 ranges (traditional 60-871 nodes, 1.9-10.6 ms) and its claim (about 40% fewer visited nodes) are
@@ -21,7 +21,7 @@ import numpy as np
 from bench_grid import best, machine, print_table
 from scipy import ndimage
 
-from planner.astar import GridSearcher
+from picksim.planner.grid.astar import GridSearcher
 
 PAPER = {"nodes": (60, 871), "ms": (1.9, 10.6), "reduction": 40.0}
 VARIANTS = {

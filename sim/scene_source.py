@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from scenes import generators
-from scenes.io import load_scene
-from scenes.model import Scene
-from sim.errors import InputError
+from picksim.scenes import generators
+from picksim.scenes.io import load_scene
+from picksim.scenes.model import Scene
+from picksim.sim.errors import InputError
 
 DEFAULT_SCENE = "orchard"
 DEFAULT_SEED = 0

@@ -7,11 +7,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from robots.mujoco_builder import add_robot_to_spec
-from robots.pinocchio_model import TOOL_FRAME as TOOL_BODY
-from robots.robot import Robot
-from scenes.model import Scene
-from scenes.mujoco_bodies import add_scene_to_spec
+from picksim.robots.mujoco_builder import add_robot_to_spec
+from picksim.robots.pinocchio_model import TOOL_FRAME as TOOL_BODY
+from picksim.robots.robot import Robot
+from picksim.scenes.model import Scene
+from picksim.scenes.mujoco_bodies import add_scene_to_spec
 
 TIMESTEP_S = 0.004
 """implicitfast is stable at 2-5 ms with the position servos (DESIGN.md)."""

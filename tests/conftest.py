@@ -9,7 +9,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 @pytest.fixture(scope="session")
 def robot():
-    from robots.robot import load_robot
+    from picksim.robots.robot import load_robot
 
     return load_robot()
 

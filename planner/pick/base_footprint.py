@@ -15,10 +15,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from planner.grid import floor_occupancy
-from planner.validity import ValidityChecker
-from robots import parts
-from scenes.model import Fruit, Scene
+from picksim.planner.collision.validity import ValidityChecker
+from picksim.planner.grid.occupancy import floor_occupancy
+from picksim.robots import parts
+from picksim.scenes.model import Fruit, Scene
 
 BASE_BAND_M = (0.05, 0.70)
 """Heights the chassis and the bin on it occupy (with a few cm to spare)."""

@@ -16,15 +16,15 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.csgraph import dijkstra
 
-from planner.astar import plan as grid_plan
-from planner.grid import OccupancyGrid, floor_grid
-from planner.grid_result import Status
-from planner.path import path_length
-from planner.problem import PlanResult, PlanStats
-from planner.validity import ValidityChecker
-from robots import parts
-from robots.robot import HOME_ARM_Q
-from scenes.model import Scene
+from picksim.planner.arm.path import path_length
+from picksim.planner.arm.problem import PlanResult, PlanStats
+from picksim.planner.budget import Status
+from picksim.planner.collision.validity import ValidityChecker
+from picksim.planner.grid.astar import plan as grid_plan
+from picksim.planner.grid.occupancy import OccupancyGrid, floor_grid
+from picksim.robots import parts
+from picksim.robots.robot import HOME_ARM_Q
+from picksim.scenes.model import Scene
 
 GRID_RESOLUTION_M = 0.05
 FOOTPRINT_MARGIN_M = 0.05

@@ -14,10 +14,10 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from planner.pick.cartesian import MAX_JOINT_STEP, POINT_SPACING_M
-from planner.sphere_kinematics import PRISMATIC, chain_from_model, joint_poses
-from robots import ik as ik_module
-from robots.robot import Robot
+from picksim.planner.collision.sphere_kinematics import PRISMATIC, chain_from_model, joint_poses
+from picksim.planner.pick.cartesian import MAX_JOINT_STEP, POINT_SPACING_M
+from picksim.robots import ik as ik_module
+from picksim.robots.robot import Robot
 
 
 @nb.njit(cache=True)

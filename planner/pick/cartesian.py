@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robots.ik import IKSolver, IKTarget
+from picksim.robots.ik import IKSolver, IKTarget
 
 MAX_JOINT_STEP = 0.25
 """Largest joint change (rad) allowed between neighbouring points of a Cartesian line."""

@@ -19,12 +19,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robots import parts
-from robots.ik import IKTarget
-from scenes.model import Fruit, Primitive
+from picksim.robots import parts
+from picksim.robots.ik import IKTarget
+from picksim.scenes.model import Fruit, Primitive
 
 if TYPE_CHECKING:
-    from planner.pick.pick_planner import Payload, PickPlanner
+    from picksim.planner.pick.pick_planner import Payload, PickPlanner
 
 COLUMN_CLEARANCE_M = 0.01
 DROP_HEIGHTS_M = (0.2, 0.3, 0.4)

@@ -9,23 +9,27 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from planner.grid_result import Budget
-from planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
-from planner.pick.base_path import BasePlanner
-from planner.pick.cartesian import cartesian_line
-from planner.pick.drop import BinFruit, drop_configuration
-from planner.pick.robot_body import (
+from picksim.planner.arm.problem import PlanProblem, PlanResult
+from picksim.planner.budget import Budget
+from picksim.planner.collision.sphere_checker import SphereChecker
+from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf
+from picksim.planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
+from picksim.planner.pick.base_path import BasePlanner
+from picksim.planner.pick.cartesian import cartesian_line
+from picksim.planner.pick.drop import BinFruit, drop_configuration
+from picksim.planner.pick.robot_body import (
     chassis_primitives,
     hull_pad_checker,
     pedestal_checker,
     self_pad_checker,
 )
-from planner.pick.stance import (
+from picksim.planner.pick.stance import (
     ARM_WEIGHT,
     Stance,
     StanceFailure,
@@ -33,14 +37,11 @@ from planner.pick.stance import (
     find_stance,
     pregrasp_and_contact,
 )
-from planner.problem import PlanProblem, PlanResult
-from planner.registry import make_planner
-from planner.sphere_checker import SphereChecker
-from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf
-from robots.ik import IKSolver
-from robots.robot import HOME_ARM_Q, Robot
-from robots.sphere_model import load_sphere_model
-from scenes.model import Fruit, Primitive, Scene
+from picksim.planner.registry import make_planner
+from picksim.robots.ik import IKSolver
+from picksim.robots.robot import HOME_ARM_Q, Robot
+from picksim.robots.sphere_model import load_sphere_model
+from picksim.scenes.model import Fruit, Primitive, Scene
 
 ARM_PLAN_EXPANSIONS = 5000
 """The arm planner's budget in lattice expansions: the outcome of a query depends on the work
@@ -106,11 +107,13 @@ class StageTimer:
 
 
 class PickPlanner:
-    def __init__(self, robot: Robot, scene: Scene, arm_planner: str, seed: int) -> None:
+    def __init__(self, robot: Robot, scene: Scene, arm_planner: str, seed: int,
+                 arm_options: Mapping[str, Any] | None = None) -> None:  # fmt: skip
+        """`arm_options` go to `make_planner` (e.g. {"step": 0.2}; ValueError if unknown)."""
         self.robot = robot
         self.scene = scene
         self.arm_planner_name = arm_planner
-        self.arm_planner = make_planner(arm_planner)
+        self.arm_planner = make_planner(arm_planner, **dict(arm_options or {}))
         self.seed = seed
         self.ik = IKSolver(robot)
         self.spheres = load_sphere_model()
@@ -306,7 +309,7 @@ class PickPlanner:
         over the whole sphere, base seeds on rings, more arm seeds; batched IK and exact
         pruning) with the hanging fruit as obstacles, from where the robot is, on a budget
         of WIDE_IK_SOLVES; its stance is judged again by the same tests (`check_candidate`)."""
-        from planner.pick.reach_oracle import ReachOracle  # it builds on this module
+        from picksim.planner.pick.reach_oracle import ReachOracle  # it builds on this module
 
         wide = ReachOracle(self.robot, self.scene, self.seed, self, WIDE_IK_SOLVES, hanging, q)
         found = wide.reach(fruit)

@@ -10,9 +10,9 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from planner.environment import BOX, CAPSULE, CYLINDER, SPHERE, Environment
-from planner.pick.stance import ARM_SEEDS, stance_candidates
-from scenes.model import Fruit
+from picksim.planner.collision.environment import BOX, CAPSULE, CYLINDER, SPHERE, Environment
+from picksim.planner.pick.stance import ARM_SEEDS, stance_candidates
+from picksim.scenes.model import Fruit
 
 AXIS_BEARINGS_DEG = tuple(np.arange(0.0, 360.0, 22.5))
 AXIS_TILTS_DEG = (0.0, 25.0, -25.0, 45.0, -45.0, 60.0, -60.0, 75.0)

@@ -58,20 +58,20 @@ import numpy as np
 import pinocchio as pin
 from scipy import ndimage
 
-from planner.environment import Environment
-from planner.pick.base_path import ESCAPE_RADIUS_M
-from planner.pick.batch_ik import BatchIK
-from planner.pick.cartesian import POINT_SPACING_M
-from planner.pick.pick_planner import PickPlanner
-from planner.pick.reach_candidates import oracle_candidates, point_distances
-from planner.pick.stance import (
+from picksim.planner.collision.environment import Environment
+from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from picksim.planner.pick.base_path import ESCAPE_RADIUS_M
+from picksim.planner.pick.batch_ik import BatchIK
+from picksim.planner.pick.cartesian import POINT_SPACING_M
+from picksim.planner.pick.pick_planner import PickPlanner
+from picksim.planner.pick.reach_candidates import oracle_candidates, point_distances
+from picksim.planner.pick.stance import (
     check_candidate,
     pregrasp_and_contact,
 )
-from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD
-from robots.ik import IKTarget
-from robots.robot import HOME_ARM_Q, Robot
-from scenes.model import Fruit, Scene
+from picksim.robots.ik import IKTarget
+from picksim.robots.robot import HOME_ARM_Q, Robot
+from picksim.scenes.model import Fruit, Scene
 
 IK_MAX_ITERS = 40
 """Iterations per IK solve (the stance search allows 150): from a seed in the right basin IK

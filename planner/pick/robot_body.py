@@ -21,12 +21,12 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from planner.environment import environment_from_primitives
-from planner.sphere_checker import SphereChecker
-from planner.sphere_robot import sphere_robot_from_robot
-from robots import parts
-from robots.robot import Robot
-from scenes.model import Primitive
+from picksim.planner.collision.environment import environment_from_primitives
+from picksim.planner.collision.sphere_checker import SphereChecker
+from picksim.planner.collision.sphere_robot import sphere_robot_from_robot
+from picksim.robots import parts
+from picksim.robots.robot import Robot
+from picksim.scenes.model import Primitive
 
 CHASSIS_MARGIN_M = 0.01
 HULL_PADDED_LINKS = ("upper_arm_link", "forearm_link")

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.pick.cartesian import cartesian_line
-from planner.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
-from robots.ik import IKSolver, IKTarget
-from robots.robot import HOME_ARM_Q
+from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
+from picksim.planner.pick.cartesian import cartesian_line
+from picksim.robots.ik import IKSolver, IKTarget
+from picksim.robots.robot import HOME_ARM_Q
 
 Travel = Callable[[np.ndarray], np.ndarray]
 

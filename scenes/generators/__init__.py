@@ -11,13 +11,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from scenes.generators.mountain import mountain
-from scenes.generators.orchard import orchard
-from scenes.generators.shelf import shelf
-from scenes.generators.trellis import trellis
-from scenes.generators.urban import urban
-from scenes.model import Scene
-from scenes.validate import SceneError, validate_scene
+from picksim.scenes.generators.mountain import mountain
+from picksim.scenes.generators.orchard import orchard
+from picksim.scenes.generators.shelf import shelf
+from picksim.scenes.generators.trellis import trellis
+from picksim.scenes.generators.urban import urban
+from picksim.scenes.model import Scene
+from picksim.scenes.validate import SceneError, validate_scene
 
 Generator = Callable[..., Scene]
 

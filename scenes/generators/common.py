@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from scenes.geometry import aabb, signed_distance
-from scenes.model import BasePose, Bin, FloorBounds, Fruit, Primitive, Quat
-from scenes.validate import SceneError
+from picksim.scenes.geometry import aabb, signed_distance
+from picksim.scenes.model import BasePose, Bin, FloorBounds, Fruit, Primitive, Quat
+from picksim.scenes.validate import SceneError
 
 Param = float | int | str | bool
 

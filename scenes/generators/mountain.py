@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes.generators.common import make_params, params_tuple
-from scenes.model import BasePose, FloorBounds, Heightfield, Scene
+from picksim.scenes.generators.common import make_params, params_tuple
+from picksim.scenes.model import BasePose, FloorBounds, Heightfield, Scene
 
 
 @dataclass(frozen=True)

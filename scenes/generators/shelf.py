@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes.generators.common import Layout, make_params, params_tuple, vec3
-from scenes.model import BasePose, Bin, FloorBounds, Fruit, Primitive, Scene
+from picksim.scenes.generators.common import Layout, make_params, params_tuple, vec3
+from picksim.scenes.model import BasePose, Bin, FloorBounds, Fruit, Primitive, Scene
 
 BOARD_HALF_THICKNESS = 0.01
 PANEL_HALF_THICKNESS = 0.01

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes.generators.common import (
+from picksim.scenes.generators.common import (
     Layout,
     direction,
     make_params,
@@ -20,8 +20,8 @@ from scenes.generators.common import (
     random_quat,
     vec3,
 )
-from scenes.geometry import quat_from_z_axis, segment_pose
-from scenes.model import BasePose, Bin, FloorBounds, Fruit, Primitive, Scene
+from picksim.scenes.geometry import quat_from_z_axis, segment_pose
+from picksim.scenes.model import BasePose, Bin, FloorBounds, Fruit, Primitive, Scene
 
 STEM_RADIUS = 0.012
 WIRE_HEIGHT = 1.9

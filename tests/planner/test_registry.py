@@ -5,9 +5,9 @@ import importlib.util
 import numpy as np
 import pytest
 
-from planner.path import path_length, path_valid
-from planner.problem import Budget, PlanProblem, Status
-from planner.registry import PLANNERS, make_planner
+from picksim.planner.arm.path import path_length, path_valid
+from picksim.planner.arm.problem import Budget, PlanProblem, Status
+from picksim.planner.registry import PLANNERS, make_planner
 from tests.planner.box_world import BoxWorld, wall_world, walled_in
 
 START, GOAL = [-0.5, 0.0], [0.5, 0.0]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from robots.ik import IKSolver, IKStatus, IKTarget
+from picksim.robots.ik import IKSolver, IKStatus, IKTarget
 
 
 @pytest.fixture(scope="module")

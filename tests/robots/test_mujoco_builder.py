@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from robots.mujoco_builder import add_robot_to_spec
+from picksim.robots.mujoco_builder import add_robot_to_spec
 
 
 @pytest.fixture(scope="module")

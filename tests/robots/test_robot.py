@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from robots import ur5_source
-from robots.limits import BASE_JOINTS
-from robots.srdf import disabled_collision_pairs
+from picksim.robots import ur5_source
+from picksim.robots.limits import BASE_JOINTS
+from picksim.robots.srdf import disabled_collision_pairs
 
 
 def test_joint_order_is_base_then_ur5(robot):

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robots.parts import PartGeom
-from robots.sphere_fit import fit_link, rounded_spheres
-from robots.sphere_fit_mesh import bisect_triangles, signed_volume
-from robots.sphere_fit_primitives import part_volume
-from robots.sphere_fit_report import covered, sphere_union_volume
-from robots.sphere_fit_surface import primitive_surface
+from picksim.robots.parts import PartGeom
+from picksim.robots.sphere_fit import fit_link, rounded_spheres
+from picksim.robots.sphere_fit_mesh import bisect_triangles, signed_volume
+from picksim.robots.sphere_fit_primitives import part_volume
+from picksim.robots.sphere_fit_report import covered, sphere_union_volume
+from picksim.robots.sphere_fit_surface import primitive_surface
 
 BOX = PartGeom("box", "box", (0.03, 0.02, 0.01), (0.1, 0.0, 0.0))
 CYLINDER = PartGeom("cylinder", "cylinder", (0.02, 0.015), (0.0, 0.0, 0.05))

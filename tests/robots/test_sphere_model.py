@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robots.fit_spheres import input_digest
-from robots.parts import PartGeom
-from robots.sphere_fit_settings import SPHERE_COUNTS
-from robots.sphere_fit_surface import link_geoms
-from robots.sphere_model import load_sphere_model
-from robots.stl import read_stl
-from robots.ur5_source import UR5_LINKS, ur5_collision_mesh
+from picksim.robots.fit_spheres import input_digest
+from picksim.robots.parts import PartGeom
+from picksim.robots.sphere_fit_settings import SPHERE_COUNTS
+from picksim.robots.sphere_fit_surface import link_geoms
+from picksim.robots.sphere_model import load_sphere_model
+from picksim.robots.stl import read_stl
+from picksim.robots.ur5_source import UR5_LINKS, ur5_collision_mesh
 
 TOL_M = 1e-9
 PRIMITIVE_LINKS = ("mobile_base", "tool")

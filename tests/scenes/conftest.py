@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import pytest
 
-from scenes import GENERATORS, Scene, generate
+from picksim.scenes import GENERATORS, Scene, generate
 
 SEEDS = (0, 1, 2)
 CASES = [(name, seed) for name in GENERATORS for seed in SEEDS]

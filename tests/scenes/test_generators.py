@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from conftest import CASES, PICKING, SEEDS
 
-from scenes import GENERATORS, Scene, aabb, generate, signed_distance
-from scenes.io import dumps_scene
-from scenes.validate import SceneError
+from picksim.scenes import GENERATORS, Scene, aabb, generate, signed_distance
+from picksim.scenes.io import dumps_scene
+from picksim.scenes.validate import SceneError
 
 # The robot at its start pose, as the brief gives it: a cylinder of radius 0.55 m up to 1.5 m
 # around the base, which everything must clear by 0.15 m.

@@ -7,14 +7,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from scenes.geometry import (
+from picksim.scenes.geometry import (
     aabb,
     quat_from_z_axis,
     quat_to_matrix,
     segment_pose,
     signed_distance,
 )
-from scenes.model import Primitive
+from picksim.scenes.model import Primitive
 
 N = 48  # samples per unit parameter; sets the brute force's resolution
 

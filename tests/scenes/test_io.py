@@ -9,8 +9,8 @@ import os
 import pytest
 from conftest import CASES
 
-from scenes import GENERATORS, Scene, generate
-from scenes.io import (
+from picksim.scenes import GENERATORS, Scene, generate
+from picksim.scenes.io import (
     dumps_scene,
     load_scene,
     loads_scene,
@@ -18,7 +18,7 @@ from scenes.io import (
     scene_from_dict,
     scene_to_dict,
 )
-from scenes.validate import SceneError
+from picksim.scenes.validate import SceneError
 
 
 @pytest.mark.parametrize("name", sorted(GENERATORS))

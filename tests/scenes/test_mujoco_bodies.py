@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from conftest import CASES
 
-from scenes import GENERATORS
-from scenes.model import Scene
-from scenes.mujoco_bodies import KIND_RGBA, add_scene_to_spec
+from picksim.scenes import GENERATORS
+from picksim.scenes.model import Scene
+from picksim.scenes.mujoco_bodies import KIND_RGBA, add_scene_to_spec
 
 
 def compile_scene(scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjData]:

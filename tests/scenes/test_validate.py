@@ -13,8 +13,8 @@ from typing import Any
 import pytest
 from conftest import CASES
 
-from scenes.io import dumps_scene, load_scene, scene_from_dict
-from scenes.validate import SceneError, validate_scene
+from picksim.scenes.io import dumps_scene, load_scene, scene_from_dict
+from picksim.scenes.validate import SceneError, validate_scene
 
 
 def valid() -> dict[str, Any]:

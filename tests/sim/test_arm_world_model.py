@@ -10,10 +10,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from planner.pick.pick_planner import PickPlanner
-from robots.robot import load_robot
-from scenes.generators import generate
-from sim.world import build_world
+from picksim.planner.pick.pick_planner import PickPlanner
+from picksim.robots.robot import load_robot
+from picksim.scenes.generators import generate
+from picksim.sim.world import build_world
 
 SCENE, SEED = "shelf", 1003
 

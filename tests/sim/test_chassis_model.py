@@ -10,11 +10,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from planner.pick.pick_planner import PickPlanner
-from robots import parts
-from robots.robot import load_robot
-from scenes.generators import generate
-from sim.world import build_world
+from picksim.planner.pick.pick_planner import PickPlanner
+from picksim.robots import parts
+from picksim.robots.robot import load_robot
+from picksim.scenes.generators import generate
+from picksim.sim.world import build_world
 
 BODY_PARTS = {"chassis", "pedestal", *(g.name for g in parts.bin_geoms())}
 

@@ -12,12 +12,12 @@ import pinocchio as pin
 import pytest
 from scipy.spatial import ConvexHull
 
-from planner.pick.pick_planner import OBSTACLE_MARGIN_M
-from planner.pick.robot_body import HULL_PAD_M, HULL_PADDED_LINKS
-from robots.robot import load_robot
-from robots.sphere_model import load_sphere_model
-from scenes.generators import generate
-from sim.world import build_world
+from picksim.planner.pick.pick_planner import OBSTACLE_MARGIN_M
+from picksim.planner.pick.robot_body import HULL_PAD_M, HULL_PADDED_LINKS
+from picksim.robots.robot import load_robot
+from picksim.robots.sphere_model import load_sphere_model
+from picksim.scenes.generators import generate
+from picksim.sim.world import build_world
 
 
 def _hull_points(model, data, geom, rng) -> np.ndarray:

@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from scenes import generators
-from sim.hold_episode import check_start
-from sim.world import build_world
+from picksim.scenes import generators
+from picksim.sim.episode.hold_episode import check_start
+from picksim.sim.world import build_world
 
 
 @pytest.mark.parametrize("name", sorted(generators.GENERATORS))

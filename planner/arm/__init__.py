@@ -1,0 +1,4 @@
+"""Arm motion planning in joint space: the query and its outcome (`problem`), paths (`path`),
+the lattice A* (classic and improved), RRT-Connect, their hybrid, OMPL's RRTConnect baseline,
+and time parametrization (`timing`). Imports planner.budget and planner.collision.
+"""

@@ -1,0 +1,154 @@
+"""Time parametrisation of a joint-space path within velocity and acceleration limits.
+
+The planners return piecewise-linear paths whose segments were collision-checked. TOPP-RA
+(toppra) times a cubic spline through the path's densified knots (knots close together keep the
+spline within a few milliradians of the checked segments, and corners slow it down). When a
+checker is given, the timed trajectory is sampled densely and re-checked; if the spline leaves
+free space, the path is timed instead as rest-to-rest trapezoids along the exact segments, which
+is slower but follows the checked path exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import toppra as ta
+import toppra.algorithm as ta_algo
+import toppra.constraint as ta_constraint
+
+from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
+
+KNOT_SPACING = 0.05
+"""Max-norm distance between spline knots (rad or m)."""
+TOPPRA_MARGIN = 0.9
+"""TOPP-RA enforces limits at grid points only; between them the sampled acceleration can exceed
+the limit by several percent, so it is given 90% of each limit."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Samples of a timed path at a fixed period (positions and velocities per joint)."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    method: str
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity at time t (linear interpolation between samples; held at ends)."""
+        t = min(max(t, 0.0), self.duration)
+        k = int(np.searchsorted(self.times, t, side="right")) - 1
+        k = min(max(k, 0), len(self.times) - 2) if len(self.times) > 1 else 0
+        if len(self.times) == 1:
+            return self.positions[0], self.velocities[0]
+        w = (t - self.times[k]) / (self.times[k + 1] - self.times[k])
+        q = (1 - w) * self.positions[k] + w * self.positions[k + 1]
+        qd = (1 - w) * self.velocities[k] + w * self.velocities[k + 1]
+        return q, qd
+
+
+def _densify(waypoints: np.ndarray, spacing: float) -> np.ndarray:
+    out = [waypoints[0]]
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        n = max(1, int(np.ceil(np.max(np.abs(b - a)) / spacing)))
+        out.extend(a + (b - a) * (k / n) for k in range(1, n + 1))
+    return np.asarray(out)
+
+
+def _dedupe(waypoints: np.ndarray) -> np.ndarray:
+    keep = [0]
+    for k in range(1, len(waypoints)):
+        if np.max(np.abs(waypoints[k] - waypoints[keep[-1]])) > 1e-9:
+            keep.append(k)
+    return waypoints[keep]
+
+
+def _toppra(knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
+    path = ta.SplineInterpolator(s / s[-1], knots)
+    constraints = [
+        ta_constraint.JointVelocityConstraint(np.stack([-vmax, vmax], axis=1)),
+        ta_constraint.JointAccelerationConstraint(np.stack([-amax, amax], axis=1)),
+    ]
+    gridpoints = np.linspace(0.0, 1.0, min(1000, max(100, 4 * len(knots))))
+    algo = ta_algo.TOPPRA(
+        constraints, path, gridpoints=gridpoints, parametrizer="ParametrizeConstAccel"
+    )
+    traj = algo.compute_trajectory(0.0, 0.0)
+    if traj is None:
+        raise RuntimeError("TOPP-RA found no feasible parametrisation")
+    n = max(2, int(np.ceil(traj.duration / dt)) + 1)
+    times = np.linspace(0.0, traj.duration, n)
+    return Trajectory(times, traj(times), traj(times, 1), "toppra")
+
+
+def _trapezoid_profile(dist: float, v: float, a: float, t: np.ndarray) -> tuple:
+    """Distance and speed along a rest-to-rest trapezoid (triangle if too short)."""
+    t_acc = v / a
+    if a * t_acc * t_acc >= dist:  # triangle
+        t_acc = np.sqrt(dist / a)
+        v = a * t_acc
+        total = 2 * t_acc
+    else:
+        total = t_acc + dist / v
+    t = np.clip(t, 0, total)
+    up = t < t_acc
+    down = t > total - t_acc
+    s = np.where(up, 0.5 * a * t * t, v * (t - 0.5 * t_acc))
+    s = np.where(down, dist - 0.5 * a * (total - t) ** 2, s)
+    sd = np.where(up, a * t, np.where(down, a * (total - t), v))
+    return s, sd, total
+
+
+def _segments(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
+    times, pos, vel = [0.0], [waypoints[0]], [np.zeros(waypoints.shape[1])]
+    t0 = 0.0
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        d = b - a
+        # Scale the segment so its slowest joint moves at its own limit.
+        scale = np.max(np.abs(d) / vmax), np.max(np.abs(d) / amax)
+        v_s, a_s = 1.0 / scale[0], 1.0 / scale[1]
+        _, _, total = _trapezoid_profile(1.0, v_s, a_s, np.zeros(1))
+        n = max(2, int(np.ceil(total / dt)) + 1)
+        ts = np.linspace(0.0, total, n)[1:]
+        s, sd, _ = _trapezoid_profile(1.0, v_s, a_s, ts)
+        times.extend(t0 + ts)
+        pos.extend(a + np.outer(s, d))
+        vel.extend(np.outer(sd, d))
+        t0 += total
+    return Trajectory(np.asarray(times), np.asarray(pos), np.asarray(vel), "segments")
+
+
+def time_parametrize(
+    waypoints: np.ndarray,
+    velocity_limits: np.ndarray,
+    acceleration_limits: np.ndarray,
+    *,
+    dt: float = 0.01,
+    checker: ValidityChecker | None = None,
+    resolution: float = DEFAULT_EDGE_RESOLUTION_RAD,
+) -> Trajectory:
+    """Time a path (K, dof) from rest to rest. With `checker`, the result is collision-free."""
+    wp = _dedupe(np.asarray(waypoints, dtype=float))
+    vmax = np.asarray(velocity_limits, dtype=float)
+    amax = np.asarray(acceleration_limits, dtype=float)
+    if len(wp) == 1:
+        zeros = np.zeros_like(wp)
+        return Trajectory(np.zeros(1), wp.copy(), zeros, "hold")
+    try:
+        traj = _toppra(_densify(wp, KNOT_SPACING), TOPPRA_MARGIN * vmax, TOPPRA_MARGIN * amax, dt)
+    except (RuntimeError, ValueError):
+        return _segments(wp, vmax, amax, dt)
+    if checker is not None and not _trajectory_valid(traj, checker, resolution):
+        return _segments(wp, vmax, amax, dt)
+    return traj
+
+
+def _trajectory_valid(traj: Trajectory, checker: ValidityChecker, resolution: float) -> bool:
+    a, b = traj.positions[:-1], traj.positions[1:]
+    return bool(np.all(checker.edges_valid(a, b, resolution)))

@@ -1,0 +1,90 @@
+"""Obstacles as packed arrays for the compiled checker, built from `scenes.model.Primitive`s.
+
+Each obstacle is a kind code, a world position, a world-from-local rotation matrix and three size
+numbers (box: half extents; sphere: radius, 0, 0; capsule and cylinder: radius, half length along
+local z, 0), following the scenes convention (quaternions w, x, y, z; MuJoCo sizes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from picksim.scenes.geometry import quat_to_matrix as unit_quat_to_matrix
+from picksim.scenes.model import SHAPES, Primitive
+
+BOX, SPHERE, CAPSULE, CYLINDER = 0, 1, 2, 3
+KIND_CODES: dict[str, int] = {
+    "box": BOX,
+    "sphere": SPHERE,
+    "capsule": CAPSULE,
+    "cylinder": CYLINDER,
+}
+
+
+@dataclass(frozen=True)
+class Environment:
+    """M obstacles: `kinds` (M,), `positions` (M, 3), `rotations` (M, 3, 3), `sizes` (M, 3);
+    `reaches` (M,): radius of a sphere about `positions` that holds the obstacle (cheap pruning)."""
+
+    names: tuple[str, ...]
+    kinds: np.ndarray
+    positions: np.ndarray
+    rotations: np.ndarray
+    sizes: np.ndarray
+    reaches: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def subset(self, keep: np.ndarray) -> Environment:
+        """The obstacles where `keep` (M,) is True."""
+        names = tuple(n for n, k in zip(self.names, keep) if k)
+        arrays = (self.kinds, self.positions, self.rotations, self.sizes, self.reaches)
+        return Environment(names, *(a[keep] for a in arrays))
+
+
+def quat_to_matrix(quat: Sequence[float]) -> np.ndarray:
+    """Rotation matrix of a (w, x, y, z) quaternion (normalised here; zero is an error)."""
+    q = np.asarray(quat, dtype=float)
+    norm = np.linalg.norm(q)
+    if q.shape != (4,) or not np.isfinite(norm) or norm < 1e-12:
+        raise ValueError(f"quaternion must be 4 finite numbers, not all zero; got {quat}")
+    return unit_quat_to_matrix(q / norm)
+
+
+@lru_cache(maxsize=1 << 16)
+def _packed(p: Primitive) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """One primitive's (kind, position, rotation, sizes), validated; memoised (primitives are
+    frozen): the pick planner packs the same scene obstacles for every checker it builds."""
+    if p.shape not in KIND_CODES:
+        raise ValueError(f"obstacle {p.name!r}: unknown shape {p.shape!r}")
+    size = np.asarray(p.size, dtype=float)
+    if size.shape != (SHAPES[p.shape],) or not np.all(np.isfinite(size)) or np.any(size < 0):
+        raise ValueError(f"obstacle {p.name!r}: {p.shape} needs {SHAPES[p.shape]} sizes >= 0")
+    pos = np.asarray(p.pos, dtype=float)
+    if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+        raise ValueError(f"obstacle {p.name!r}: position must be 3 finite numbers")
+    padded = np.zeros(3)
+    padded[: len(size)] = size
+    return KIND_CODES[p.shape], pos, quat_to_matrix(p.quat), padded
+
+
+def environment_from_primitives(primitives: Sequence[Primitive]) -> Environment:
+    """Pack primitives; raises ValueError naming the first malformed one."""
+    n = len(primitives)
+    kinds, positions = np.zeros(n, np.int64), np.zeros((n, 3))
+    rotations, sizes = np.zeros((n, 3, 3)), np.zeros((n, 3))
+    for i, p in enumerate(primitives):
+        try:
+            kinds[i], positions[i], rotations[i], sizes[i] = _packed(p)
+        except TypeError:  # unhashable fields (e.g. lists from hand-made primitives)
+            kinds[i], positions[i], rotations[i], sizes[i] = _packed.__wrapped__(p)
+    reaches = np.where(kinds == BOX, np.linalg.norm(sizes, axis=1), sizes[:, 0])
+    reaches = np.where(kinds == CAPSULE, sizes[:, 0] + sizes[:, 1], reaches)
+    reaches = np.where(kinds == CYLINDER, np.hypot(sizes[:, 0], sizes[:, 1]), reaches)
+    names = tuple(p.name for p in primitives)
+    return Environment(names, kinds, positions, rotations, sizes, reaches)

@@ -1,0 +1,154 @@
+"""Motions near the fruit (approach, pull, retreat) executed along CHECKED joint paths.
+
+Every path here is a joint path that the planning model checked at the dense edge resolution
+before the arm moved along it: a straight TCP line solved by IK point by point
+(`planner.pick.cartesian.cartesian_line`), or a stretch of motion the arm has just executed
+(free a moment ago). The servos are commanded along the piecewise-linear joint path itself
+(the exact segments that were checked), with a smooth progress profile and the path's velocity
+as feed-forward, so what MuJoCo executes is what was checked, up to the servos' tracking error.
+
+A swaying fruit is followed by re-aiming: when the fruit has drifted more than
+TRACK_TOLERANCE_M from where the current line ends, a new line from the commanded pose to the
+fruit's current contact point is solved and checked before the arm switches to it (`retarget`);
+a line that does not pass stops the motion.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from picksim.sim.episode.executor import Executor
+
+TRACK_TOLERANCE_M = 0.01
+CONTROL_PERIOD_S = 0.01
+APPROACH_SPEED_MPS = 0.08
+PULL_SPEED_MPS = 0.05
+RETREAT_SPEED_MPS = 0.1
+SETTLE_S = 0.2
+CONTACT_TOLERANCE_M = 0.012
+"""The cup may seal when the TCP is this close to the contact point."""
+
+Retarget = Callable[[np.ndarray], "np.ndarray | str | None"]
+"""Given the commanded joints now: None (keep the path), a new checked path starting there, or
+a reason (str) to stop."""
+
+
+@dataclass
+class LineResult:
+    """How a path-following motion ended; `executed` holds the commanded joint samples (one per
+    control period, the start included), so the motion can be retraced."""
+
+    completed: bool
+    duration_s: float
+    progress: float
+    """Fraction of the (last) path's length reached."""
+    executed: np.ndarray
+    stopped_by: str = ""
+    replans: int = 0
+
+
+def _smoothstep(x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+class _Arc:
+    """A piecewise-linear joint path parametrised by the fraction of its max-norm length."""
+
+    def __init__(self, path: np.ndarray) -> None:
+        self.path = np.asarray(path, dtype=float)
+        seg = np.abs(np.diff(self.path, axis=0)).max(axis=1) if len(self.path) > 1 else []
+        self.cum = np.concatenate([[0.0], np.cumsum(seg)])
+        self.length = float(self.cum[-1])
+
+    def at(self, s: float) -> np.ndarray:
+        if self.length <= 0:
+            return self.path[-1].copy()
+        d = min(max(s, 0.0), 1.0) * self.length
+        k = int(np.clip(np.searchsorted(self.cum, d, side="right") - 1, 0, len(self.path) - 2))
+        span = self.cum[k + 1] - self.cum[k]
+        w = 0.0 if span <= 0 else (d - self.cum[k]) / span
+        return (1 - w) * self.path[k] + w * self.path[k + 1]
+
+
+def follow_path(
+    ex: Executor,
+    path: np.ndarray,
+    duration_s: float,
+    *,
+    start: float = 0.0,
+    end: float = 1.0,
+    stop: Callable[[], str] | None = None,
+    retarget: Retarget | None = None,
+    settle_s: float = SETTLE_S,
+) -> LineResult:
+    """Command the arm joints along `path` ((K, nq) robot joint waypoints; only the arm's
+    columns are used, the base is held) from fraction `start` to `end` of its length in
+    `duration_s`, smoothly from rest to rest. `stop()` is asked every physics step (a non-empty
+    reason holds the arm where it is and ends the motion); `retarget(q_cmd)` every control
+    period (see `Retarget`); a new path is followed from its start over the time left."""
+    world, data = ex.world, ex.data
+    arm = np.arange(world.robot.nq)[world.robot.arm_slice]
+    dt = world.model.opt.timestep
+    per_tick = max(1, int(round(CONTROL_PERIOD_S / dt)))
+    arc = _Arc(path)
+    t0 = float(data.time)
+    executed = [arc.at(start)[arm]]
+    replans, s0, s1, dur = 0, start, end, max(duration_s, dt)
+    t_local, k = 0.0, 0
+    q_cmd = arc.at(s0)
+    n_move = int(np.ceil(dur / dt))
+    n_total = n_move + int(round(settle_s / dt))
+    while k < n_total:
+        k += 1
+        t_local = k * dt
+        frac = _smoothstep(t_local / dur)
+        q_cmd = arc.at(s0 + (s1 - s0) * frac)
+        q_next = arc.at(s0 + (s1 - s0) * _smoothstep((t_local + dt) / dur))
+        q_des, qd_des = ex.target.copy(), np.zeros(world.robot.nq)
+        q_des[arm] = q_cmd[arm]
+        if k < n_move:
+            qd_des[arm] = (q_next[arm] - q_cmd[arm]) / dt
+        ex.command(q_des, qd_des)
+        ex.step()
+        if k % per_tick == 0:
+            executed.append(q_cmd[arm].copy())
+        why = stop() if stop is not None else ""
+        if why:
+            ex.command(ex.q(), np.zeros(world.robot.nq))
+            executed.append(q_cmd[arm].copy())
+            done = s0 + (s1 - s0) * frac
+            return LineResult(False, float(data.time) - t0, done, np.array(executed), why, replans)
+        if retarget is not None and k % per_tick == 0 and k < n_move:
+            new = retarget(q_cmd)
+            if isinstance(new, str):
+                ex.command(ex.q(), np.zeros(world.robot.nq))
+                executed.append(q_cmd[arm].copy())
+                done = s0 + (s1 - s0) * frac
+                return LineResult(
+                    False, float(data.time) - t0, done, np.array(executed), new, replans
+                )
+            if new is not None:
+                replans += 1
+                arc = _Arc(new)
+                left = max(dur - t_local, 4 * CONTROL_PERIOD_S)
+                dur, s0, s1, k = left, 0.0, 1.0, 0
+                n_move = int(np.ceil(dur / dt))
+                n_total = n_move + int(round(settle_s / dt))
+    executed.append(q_cmd[arm].copy())
+    return LineResult(True, float(data.time) - t0, s1, np.array(executed), "", replans)
+
+
+def line_duration(distance_m: float, speed_mps: float) -> float:
+    """Time for a rest-to-rest smoothstep over `distance_m` whose peak speed is 1.5x the mean:
+    the mean speed is `speed_mps`."""
+    return max(distance_m / speed_mps, 4 * CONTROL_PERIOD_S)
+
+
+def contact_miss(ex: Executor, fruit_body: int, axis: np.ndarray, offset_m: float) -> float:
+    """Distance from the TCP to the fruit's current contact point (centre - axis * offset)."""
+    contact = ex.data.xpos[fruit_body] - axis * offset_m
+    return float(np.linalg.norm(ex.data.site_xpos[ex.world.tcp_site] - contact))

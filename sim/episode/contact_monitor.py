@@ -1,0 +1,96 @@
+"""Ground truth for collisions: MuJoCo contacts between the robot and the rest of the world,
+and between parts of the robot that may not touch (self-collisions).
+
+Only contacts with the geoms currently allowed (the target fruit while the cup approaches, holds
+and carries it) and with the payload (fruit already dropped into the robot's own bin) are
+ignored. Counts, the deepest penetration and the names of the bodies touched
+are kept per pick attempt and for the whole episode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from picksim.sim.world import World
+
+
+@dataclass
+class ContactTally:
+    steps_in_contact: int = 0
+    max_penetration_m: float = 0.0
+    touched: set[str] = field(default_factory=set)
+    first: tuple[float, str, str] | None = None
+    """(time, robot geom, other) of the first contact of the attempt."""
+
+    def merge(self, other: ContactTally) -> None:
+        self.steps_in_contact += other.steps_in_contact
+        self.max_penetration_m = max(self.max_penetration_m, other.max_penetration_m)
+        self.touched |= other.touched
+
+
+class ContactMonitor:
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.allowed_geoms: set[int] = set()
+        self.payload_geoms: set[int] = set()
+        model = world.model
+        bodies = np.fromiter(world.robot_body_ids, dtype=int)
+        self._robot_geom = np.isin(model.geom_bodyid, bodies)
+        self._ignored = np.zeros(model.ngeom, dtype=bool)
+        self.attempt = ContactTally()
+        self.total = ContactTally()
+        self.last_hit: tuple[str, str] | None = None
+        """(robot geom, other) of an unexpected contact in the last step, None if there was none."""
+
+    def allow(self, geom_ids: set[int]) -> None:
+        self.allowed_geoms = set(geom_ids)
+        self._refresh()
+
+    def add_payload(self, geom_id: int) -> None:
+        """A fruit now in the robot's own bin: touching it is not an obstacle contact."""
+        self.payload_geoms.add(geom_id)
+        self._refresh()
+
+    def _refresh(self) -> None:
+        self._ignored[:] = False
+        self._ignored[list(self.allowed_geoms | self.payload_geoms)] = True
+
+    def new_attempt(self) -> ContactTally:
+        """Close the current attempt's tally (added to the total) and start a fresh one."""
+        done = self.attempt
+        self.total.merge(done)
+        self.attempt = ContactTally()
+        return done
+
+    def update(self, data: mujoco.MjData) -> None:
+        """Tally this step's robot contacts (vectorised: this runs every physics step)."""
+        self.last_hit = None
+        if data.ncon == 0:
+            return
+        con = data.contact
+        g1, g2, dist = con.geom1, con.geom2, con.dist
+        r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
+        other = np.where(r1, g2, g1)
+        # robot vs world (unless allowed), and robot vs itself: MuJoCo only generates the
+        # self pairs that are not excluded (parent/child, the SRDF's disabled pairs), so any
+        # that touch are a real self-collision (e.g. the upper arm on the pedestal)
+        hit = (dist <= 0) & (((r1 != r2) & ~self._ignored[other]) | (r1 & r2))
+        if not hit.any():
+            return
+        self.attempt.steps_in_contact += 1
+        self.attempt.max_penetration_m = max(
+            self.attempt.max_penetration_m, float(-dist[hit].min())
+        )
+        model = self.world.model
+        for k in np.flatnonzero(hit):
+            g = int(other[k])
+            name = model.geom(g).name or model.body(model.geom_bodyid[g]).name
+            self.attempt.touched.add(name)
+            if self.last_hit is None:
+                mine = int(g1[k] if g == g2[k] else g2[k])
+                self.last_hit = (model.geom(mine).name, name)
+                if self.attempt.first is None:
+                    self.attempt.first = (float(data.time), *self.last_hit)

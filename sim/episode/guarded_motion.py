@@ -1,0 +1,229 @@
+"""Every motion of the robot under MuJoCo's eye: the motion-safety layer of an episode.
+
+Each motion (a planned arm path, a checked Cartesian line, a base drive) runs with a guard that
+stops it at the first unexpected robot contact MuJoCo reports, or when a joint leaves its
+command by more than TRACKING_TUBE_RAD (blocked or pushed off the checked path); the robot then
+backs out along the samples it executed (they were free a moment ago). The executed arm motions
+since the arm was last home are kept (`arm_history`): a start the planner finds in collision is
+escaped by retracing them to the nearest configuration the planning model calls free.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from picksim.planner.arm.path import path_length
+from picksim.planner.arm.timing import Trajectory, time_parametrize
+from picksim.planner.pick.pick_planner import Payload, PickPlanner
+from picksim.scenes.model import Fruit
+from picksim.sim.episode.approach import LineResult, follow_path
+from picksim.sim.episode.contact_monitor import ContactMonitor
+from picksim.sim.episode.executor import Executor
+from picksim.sim.episode.fruit_outcome import FruitOutcome
+from picksim.sim.recording.recording import EpisodeRecorder
+from picksim.sim.world import World
+
+FREE_SPEED_SCALE = 0.6
+"""Free arm motions run at this fraction of the joint limits."""
+BACK_OUT_SPEED_RAD_S = 0.5
+"""Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
+TRACKING_TUBE_RAD = 0.05
+"""A joint this far from its command (7 mrad is usual) has left the checked path (blocked or
+pushed): the motion stops as at a contact."""
+
+
+def executed(traj: Trajectory, duration_s: float) -> np.ndarray:
+    """The samples of `traj` up to the first one after `duration_s`: the part a motion stopped
+    at `duration_s` executed, with the sample it was heading for."""
+    return traj.positions[: int(np.searchsorted(traj.times, duration_s, "right")) + 1]
+
+
+class GuardedMotion:
+    """The motions of one episode's robot (see the module docstring); `others()` gives the
+    fruit that are obstacles now, `event(text, level)` logs to the recording."""
+
+    def __init__(
+        self,
+        world: World,
+        data,
+        executor: Executor,
+        contacts: ContactMonitor,
+        planner: PickPlanner,
+        others: Callable[[], list[Fruit]],
+        event: Callable[..., None],
+        recorder: EpisodeRecorder | None,
+    ) -> None:
+        self.world, self.data, self.exec, self.contacts = world, data, executor, contacts
+        self.robot = world.robot
+        self.planner, self.others, self.event, self.recorder = planner, others, event, recorder
+        self.arm_history: list[np.ndarray] = []
+        """Commanded arm joint samples of every motion since the arm was last at home, oldest
+        first: retraced newest-first, they lead home through configurations that were free."""
+        self.contact_stops = 0
+        self.escapes = 0
+        self.tracking_error_max = 0.0
+
+    def guard(self, extra=None):
+        """A stop test for one motion: the first unexpected robot contact (MuJoCo's) ends it,
+        unless the motion started in contact (an escape must be allowed to move); `extra()` may
+        give another reason to stop."""
+        armed = self.contacts.last_hit is None
+        adr = self.world.qpos_adr
+
+        def stop(*_args) -> str:
+            if armed and self.contacts.last_hit is not None:
+                mine, other = self.contacts.last_hit
+                return f"contact: {mine} touched {other}"
+            err = float(np.max(np.abs(self.data.qpos[adr] - self.exec.target)))
+            if armed and err > TRACKING_TUBE_RAD:
+                return f"contact: tracking error {err:.3f} rad, the robot left the checked path"
+            return extra() if extra is not None else ""
+
+        return stop
+
+    def retrace(self, samples: np.ndarray) -> float:
+        """Drive the arm back along commanded samples (M, 6), given in the order they were
+        executed and driven in reverse: every one is a configuration the arm held moments ago.
+        Returns the time it took."""
+        if len(samples) < 2:
+            return 0.0
+        path = np.tile(self.exec.target, (len(samples), 1))
+        path[:, self.robot.arm_slice] = samples[::-1]
+        span = float(np.abs(np.diff(samples, axis=0)).max(axis=1).sum())
+        res = follow_path(self.exec, path, max(span / BACK_OUT_SPEED_RAD_S, 0.2))
+        return res.duration_s
+
+    def back_out(self, samples: np.ndarray, why: str, outcome: FruitOutcome) -> None:
+        """After an unexpected contact: the motion stopped; go back the way it came."""
+        self.contact_stops += 1
+        self.event(f"{outcome.name}: {why}; backing out along the executed path", "WARN")
+        outcome.arm_time_s += self.retrace(samples)
+
+    def run(self, traj: Trajectory, joints: np.ndarray, stop=None):
+        res = self.exec.follow(traj, joints, stop=stop)
+        self.tracking_error_max = max(self.tracking_error_max, res.tracking_error_max)
+        return res
+
+    def arm_traj(self, path: np.ndarray, scale: float, checker=None) -> Trajectory:
+        arm = self.robot.arm_slice
+        lim = self.robot.limits
+        return time_parametrize(
+            path, lim.velocity[arm] * scale, lim.acceleration[arm] * scale, checker=checker
+        )
+
+    def move_arm(
+        self,
+        goal: np.ndarray,
+        outcome: FruitOutcome,
+        target: Fruit | None,
+        stage: str,
+        payload: Payload | None = None,
+    ) -> str:
+        """Plan and execute a free arm motion; on an unexpected contact stop and back out.
+        A start the planner finds in collision is escaped first (`_escape`)."""
+        q = self.exec.q()
+        plan = self.planner.arm_path(q, goal, self.others(), target, payload)
+        if "start is in collision" in plan.reason and self.escape(target, payload, outcome):
+            q = self.exec.q()
+            plan = self.planner.arm_path(q, goal, self.others(), target, payload)
+        t = float(self.data.time)
+        if self.recorder is not None:
+            self.recorder.scalar(t, f"plots/planning_s/{stage}", plan.stats.total_seconds)
+        if not plan.solved:
+            return f"{stage}: arm planning failed ({plan.status.value}: {plan.reason})"
+        full = np.tile(q, (len(plan.waypoints), 1))
+        full[:, self.robot.arm_slice] = plan.waypoints
+        if self.recorder is not None:
+            self.recorder.planned_path(t, stage, self.tcp_points(full))
+        outcome.joint_path_rad += path_length(plan.waypoints)
+        self.event(
+            f"{stage}: arm path of {len(plan.waypoints)} waypoints, "
+            f"{path_length(plan.waypoints):.2f} rad, planned in "
+            f"{plan.stats.total_seconds * 1e3:.0f} ms"
+        )
+        checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
+        traj = self.arm_traj(plan.waypoints, FREE_SPEED_SCALE, checker)
+        res = self.run(traj, self.arm_idx(), stop=self.guard())
+        outcome.arm_time_s += res.duration_s
+        done = executed(traj, res.duration_s)
+        if res.stopped_by:
+            self.back_out(done, f"{stage}: {res.stopped_by}", outcome)
+            return f"{stage}: stopped, {res.stopped_by}"
+        self.arm_history.append(done)
+        return ""
+
+    def escape(self, target: Fruit | None, payload: Payload | None, out: FruitOutcome) -> bool:
+        """The arm is where the planning model (margins included) calls it in collision, e.g.
+        with a fruit in the cup next to a branch: retrace the executed motions, newest first,
+        to the nearest commanded configuration the model finds free. Returns whether one was
+        reached (the retraced samples leave the history)."""
+        q = self.exec.q()
+        checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
+        trail = []
+        for k in range(len(self.arm_history) - 1, -1, -1):
+            samples = self.arm_history[k]
+            ok = checker.valid(samples)
+            free = np.flatnonzero(ok)
+            if len(free):
+                j = int(free[-1])
+                trail.append(samples[j:])
+                self.arm_history[k:] = [samples[: j + 1]]
+                self.escapes += 1
+                path = np.vstack(trail[::-1])  # in the order executed
+                self.event(f"escape: retracing {len(path)} samples to a free configuration")
+                out.arm_time_s += self.retrace(path)
+                return True
+            trail.append(samples)
+        return False
+
+    def follow_line(self, path, duration, outcome, stop=None, retarget=None, **kw) -> LineResult:
+        res = follow_path(self.exec, path, duration, stop=self.guard(stop), retarget=retarget, **kw)
+        outcome.arm_time_s += res.duration_s
+        return res
+
+    def drive(self, base_goal: np.ndarray, outcome: FruitOutcome) -> str:
+        q = self.exec.q()
+        plan = self.planner.base_path(q, base_goal, self.others())
+        if self.recorder is not None:
+            self.recorder.scalar(
+                float(self.data.time), "plots/planning_s/base", plan.stats.total_seconds
+            )
+        if not plan.solved:
+            return f"base planning failed ({plan.status.value}: {plan.reason})"
+        lim = self.robot.limits
+        base = self.robot.base_slice
+        checker = self.planner.whole_body_checker(self.others(), None)
+        full = np.tile(q, (len(plan.waypoints), 1))
+        full[:, base] = plan.waypoints
+        traj = time_parametrize(
+            full,
+            np.r_[lim.velocity[base], np.full(6, 1e3)],
+            np.r_[lim.acceleration[base], np.full(6, 1e3)],
+            checker=checker,
+        )
+        traj = Trajectory(
+            traj.times, traj.positions[:, base], traj.velocities[:, base], traj.method
+        )
+        self.event(f"base: path of {len(plan.waypoints)} waypoints, {traj.duration:.1f} s")
+        if self.recorder is not None:
+            pts = np.column_stack([plan.waypoints[:, :2], np.full(len(plan.waypoints), 0.05)])
+            self.recorder.planned_path(float(self.data.time), "base", pts)
+        res = self.run(traj, np.arange(3), stop=self.guard())
+        if res.stopped_by:
+            self.contact_stops += 1
+            done = executed(traj, res.duration_s)
+            self.event(f"base: {res.stopped_by}; backing out along the driven path", "WARN")
+            if len(done) > 1:
+                back = time_parametrize(done[::-1], lim.velocity[base], lim.acceleration[base])
+                self.run(back, np.arange(3))
+            return f"base: stopped, {res.stopped_by}"
+        return ""
+
+    def tcp_points(self, qs: np.ndarray) -> np.ndarray:
+        data = self.robot.model.createData()
+        return np.array([self.robot.tcp_pose(q, data).translation for q in qs])
+
+    def arm_idx(self) -> np.ndarray:
+        return np.arange(self.robot.nq)[self.robot.arm_slice]

@@ -1,0 +1,475 @@
+"""The picking episode: for each fruit, plan and execute stance, base drive, arm approach,
+suction, pull until the stem gives way, retreat, drop in the bin, and arm home.
+
+A failure at any stage is recorded for that fruit with its reason and the episode moves on to
+the next fruit. MuJoCo is the judge: robot contacts with anything but the target fruit make the
+pick a failure, and a fruit counts as picked only when its body ends inside the bin's volume.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from picksim.planner.pick.drop import BinFruit
+from picksim.planner.pick.pick_planner import Payload, PickPlanner
+from picksim.planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
+from picksim.robots import parts
+from picksim.scenes.model import Fruit
+from picksim.sim.episode.approach import (
+    APPROACH_SPEED_MPS,
+    CONTACT_TOLERANCE_M,
+    PULL_SPEED_MPS,
+    RETREAT_SPEED_MPS,
+    TRACK_TOLERANCE_M,
+    contact_miss,
+    line_duration,
+)
+from picksim.sim.episode.contact_monitor import ContactMonitor
+from picksim.sim.episode.equality import activate_weld_here
+from picksim.sim.episode.executor import Executor
+from picksim.sim.episode.fruit_outcome import FruitOutcome
+from picksim.sim.episode.guarded_motion import GuardedMotion
+from picksim.sim.episode.stem_monitor import StemMonitor
+from picksim.sim.episode.sway import SwayDriver
+from picksim.sim.recording.recording import EpisodeRecorder
+from picksim.sim.world import World
+
+PULL_DISTANCE_M = 0.12
+LINE_SPEED_SCALE = 0.15
+"""Cartesian approach and pull run at this fraction of the joint limits."""
+RELEASE_WAIT_S = 0.6
+RETRY_STAGES = ("stance", "base", "pregrasp")
+"""A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
+more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
+
+
+class PickEpisode:
+    def __init__(
+        self,
+        world: World,
+        planner: str,
+        seed: int,
+        recorder: EpisodeRecorder | None,
+        max_fruits: int | None = None,
+        sway_m: float = 0.0,
+        planner_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        self.world = world
+        self.robot = world.robot
+        self.seed = seed
+        self.rng = np.random.default_rng(seed)
+        self.recorder = recorder
+        self.max_fruits = max_fruits
+        self.data = world.new_data()
+        self.contacts = ContactMonitor(world)
+        self.stems = StemMonitor(world)
+        self.exec = Executor(world, self.data, self.contacts, self.stems, recorder)
+        self.sway = SwayDriver(world, sway_m, np.random.default_rng([seed, 1]))
+        if self.sway.active:
+            self.exec.hooks.append(self.sway.update)
+        self.planner = PickPlanner(self.robot, world.scene, planner, seed, planner_options)
+        self.in_bin: set[str] = set()
+        self.held: str | None = None
+        self.outcomes: list[FruitOutcome] = []
+        self.ik_failures = 0
+        self.replans = 0
+        self.motion = GuardedMotion(
+            world, self.data, self.exec, self.contacts, self.planner, self.others, self._event,
+            recorder,
+        )  # fmt: skip
+
+    @property
+    def planner(self) -> PickPlanner:
+        return self._planner
+
+    @planner.setter
+    def planner(self, planner: PickPlanner) -> None:
+        """The planning model (a test may swap in another: the motions then use it too)."""
+        self._planner = planner
+        if hasattr(self, "motion"):
+            self.motion.planner = planner
+
+    @property
+    def contact_stops(self) -> int:
+        return self.motion.contact_stops
+
+    @property
+    def escapes(self) -> int:
+        return self.motion.escapes
+
+    @property
+    def tracking_error_max(self) -> float:
+        return self.motion.tracking_error_max
+
+    # -- helpers -------------------------------------------------------------------------
+    def others(self) -> list[Fruit]:
+        """Every fruit that is an obstacle now, where MuJoCo has it now (hanging, swaying, or
+        fallen after a failed pick); not the fruit in the bin or in the cup."""
+        out = []
+        for f in self.world.scene.fruit:
+            if f.name in self.in_bin or f.name == self.held:
+                continue
+            body = self.world.model.body(f"fruit/{f.name}").id
+            out.append(dataclasses.replace(f, pos=tuple(float(x) for x in self.data.xpos[body])))
+        return out
+
+    def _event(self, text: str, level: str = "INFO") -> None:
+        if self.recorder is not None:
+            self.recorder.event(float(self.data.time), text, level)
+
+    def _at_home(self) -> bool:
+        arm = self.exec.q()[self.robot.arm_slice]
+        return bool(np.max(np.abs(arm - self.planner.home)) < 1e-2)
+
+    def _payload(self, fruit: Fruit) -> Payload:
+        """The fruit in the cup as the suction weld holds it (centre in the tool frame)."""
+        eq = self.world.model.equality(f"suction/{fruit.name}").id
+        center = self.world.model.eq_data[eq, 3:6]
+        return Payload(tuple(float(x) for x in center), fruit.radius)
+
+    # -- one pick ------------------------------------------------------------------------
+    def _approach(self, fruit: Fruit, stance: Stance, out: FruitOutcome) -> str:
+        """The cup closes in on the fruit along a checked straight line from where the arm
+        is (re-aimed, and re-checked, when a swaying fruit drifts)."""
+        fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
+        axis, offset = stance.axis, fruit.radius - CONTACT_DEPTH_M
+        q0 = self.exec.q()
+        aim = self.data.xpos[fruit_body] - axis * offset
+        line, why = self.planner.checked_line(q0, aim, axis, self.others(), fruit)
+        if line is None:  # the base stopped a few mm off the stance: try the stance's own line
+            arm = self.robot.arm_slice
+            alt = np.tile(q0, (len(stance.approach), 1))
+            alt[:, arm] = stance.approach[:, arm]
+            checker = self.planner.arm_checker(q0, self.others(), fruit)
+            ok = checker.edges_valid(alt[:-1, arm], alt[1:, arm], DEFAULT_EDGE_RESOLUTION_RAD)
+            if not np.all(ok):
+                return f"approach from the reached pre-grasp: {why}"
+            line = alt
+        if self.recorder is not None:
+            self.recorder.planned_path(
+                float(self.data.time), "approach", self.motion.tcp_points(line)
+            )
+        speed = APPROACH_SPEED_MPS
+
+        def retarget(q_cmd: np.ndarray):
+            nonlocal aim
+            now = self.data.xpos[fruit_body] - axis * offset
+            drift = float(np.linalg.norm(now - aim))
+            if drift <= TRACK_TOLERANCE_M:
+                return None
+            new, why = self.planner.checked_line(q_cmd, now, axis, self.others(), fruit)
+            if new is None:
+                return f"re-aimed approach line: {why}"
+            aim = now
+            self._event(f"{fruit.name}: target moved {drift * 100:.1f} cm, re-aim")
+            return new
+
+        distance = float(
+            np.linalg.norm(
+                self.motion.tcp_points(line[-1:])[0] - self.motion.tcp_points(line[:1])[0]
+            )
+        )
+        res = self.motion.follow_line(
+            line,
+            line_duration(distance, speed),
+            out,
+            retarget=retarget if self.sway.active else None,
+        )
+        self.replans += res.replans
+        out.replans = res.replans
+        if res.stopped_by.startswith("contact"):
+            self.motion.back_out(res.executed, f"approach: {res.stopped_by}", out)
+            return f"approach: stopped, {res.stopped_by}"
+        self.motion.arm_history.append(res.executed)
+        if res.stopped_by:
+            return f"approach: {res.stopped_by}"
+        miss = contact_miss(self.exec, fruit_body, axis, offset)
+        if miss > CONTACT_TOLERANCE_M:
+            return f"cup missed the fruit by {miss * 100:.1f} cm"
+        return ""
+
+    def _pull_line(self, fruit: Fruit, stance: Stance) -> np.ndarray:
+        """The checked line the cup backs out along (pull, then retreat): straight back along
+        the axis; if that line does not pass, the approach the arm just executed, reversed."""
+        q = self.exec.q()
+        tcp = self.data.site_xpos[self.world.tcp_site].copy()
+        back = max(PULL_DISTANCE_M, STANDOFF_M)
+        line, _ = self.planner.checked_line(
+            q, tcp - stance.axis * back, stance.axis, self.others(), fruit
+        )
+        if line is not None:
+            return line
+        came = self.motion.arm_history[-1][::-1]
+        path = np.tile(self.exec.target, (len(came), 1))
+        path[:, self.robot.arm_slice] = came
+        return path
+
+    def pick(self, fruit: Fruit) -> FruitOutcome:
+        out = FruitOutcome(fruit.name, detach_force_n=fruit.detach_force_n)
+        t_start = float(self.data.time)
+        self.contacts.new_attempt()
+        fruit_geom = self.world.model.geom(f"fruit/{fruit.name}").id
+        self.contacts.allow(set())
+        out.stage = "stance"
+        stance = self.planner.stance(fruit, self.exec.q(), self.others(), self.rng)
+        if isinstance(stance, StanceFailure):
+            self.ik_failures += stance.ik_failures
+            out.reason = f"unreachable: {stance.reason} ({stance.candidates_tried} stances tried)"
+            self._event(f"{fruit.name}: {out.reason}", "WARN")
+            return out
+        assert isinstance(stance, Stance)
+        out.reachable = out.attempted = True
+        self._event(f"{fruit.name}: stance at base {np.round(stance.q_pregrasp[:3], 2).tolist()}")
+        stages = (
+            ("base", lambda: self.motion.drive(stance.q_pregrasp[:3], out)),
+            (
+                "pregrasp",
+                lambda: self.motion.move_arm(
+                    stance.q_pregrasp[self.robot.arm_slice], out, None, "pregrasp"
+                ),
+            ),
+        )
+        for name, stage in stages:
+            out.stage = name
+            reason = stage()
+            if reason:
+                return self._fail(out, reason)
+        out.stage = "approach"
+        self.contacts.allow({fruit_geom})
+        reason = self._approach(fruit, stance, out)
+        if reason:
+            return self._fail(out, reason)
+        activate_weld_here(
+            self.world.model, self.data, self.world.model.equality(f"suction/{fruit.name}").id
+        )
+        self._event(f"{fruit.name}: suction on")
+        out.stage = "pull"
+        self.stems.watch(fruit)
+        line = self._pull_line(fruit, stance)
+        length = float(np.linalg.norm(np.diff(self.motion.tcp_points(line[[0, -1]]), axis=0)))
+        pull_end = min(1.0, PULL_DISTANCE_M / max(length, 1e-9))
+        pulled = self.motion.follow_line(
+            line,
+            line_duration(PULL_DISTANCE_M, PULL_SPEED_MPS),
+            out,
+            end=pull_end,
+            stop=lambda: "detached" if self.stems.detached_at else "",
+        )
+        out.peak_stem_force_n = self.stems.peak_force_n
+        if pulled.stopped_by.startswith("contact"):
+            self._release(fruit)
+            self.motion.back_out(pulled.executed, f"pull: {pulled.stopped_by}", out)
+            return self._fail(out, f"pull: stopped, {pulled.stopped_by}")
+        self.motion.arm_history.append(pulled.executed)
+        if self.stems.detached_at is None:
+            self._release(fruit)
+            return self._fail(
+                out,
+                f"stem held: peak pull {self.stems.peak_force_n:.1f} N "
+                f"< detachment force {fruit.detach_force_n:.1f} N",
+            )
+        self._event(f"{fruit.name}: stem gave way at {self.stems.peak_force_n:.1f} N")
+        self.held = fruit.name
+        payload = self._payload(fruit)
+        out.stage = "retreat"
+        reason = self._retreat(fruit, line, pulled.progress, length, payload, out)
+        if reason:
+            return self._fail(out, reason)
+        out.stage = "drop"
+        reason = self._to_drop(fruit, payload, out)
+        if reason:  # recover() lets go of the fruit and waits for it to fall
+            return self._fail(out, reason)
+        self._release(fruit)
+        self.exec.hold(RELEASE_WAIT_S)
+        inside = self._in_bin(fruit)
+        if inside:
+            self.contacts.add_payload(fruit_geom)
+            self.in_bin.add(fruit.name)
+        if not inside:
+            body = self.world.model.body(f"fruit/{fruit.name}").id
+            self._event(f"{fruit.name}: released at {np.round(self.data.xpos[body], 3).tolist()}")
+        self.contacts.allow(set())
+        out.stage = "home"
+        reason = self.motion.move_arm(self.planner.home, out, None, "home")
+        if not reason:
+            self.motion.arm_history.clear()
+        tally = self.contacts.new_attempt()
+        out.contacts, out.max_penetration_m = tally.steps_in_contact, tally.max_penetration_m
+        out.touched = sorted(tally.touched)
+        if tally.first is not None:
+            t, mine, other = tally.first
+            self._event(f"{fruit.name}: first contact at {t:.2f} s: {mine} touched {other}", "WARN")
+        out.cycle_time_s = float(self.data.time) - t_start
+        if not inside:
+            return self._fail(out, "fruit did not land in the bin", tally_done=True)
+        if out.contacts:
+            return self._fail(out, f"robot touched {', '.join(out.touched)}", tally_done=True)
+        if reason:
+            return self._fail(out, reason, tally_done=True)
+        out.picked = True
+        out.stage = "done"
+        self._event(f"{fruit.name}: picked in {out.cycle_time_s:.1f} s")
+        return out
+
+    def _retreat(
+        self,
+        fruit: Fruit,
+        line: np.ndarray,
+        progress: float,
+        length_m: float,
+        payload: Payload,
+        out: FruitOutcome,
+    ) -> str:
+        """When the fruit in the cup is too close to the tree for the drop motion to start
+        (it came off its stem next to branches and leaves), go on backing out along the checked
+        pull line to the pre-grasp distance."""
+        q = self.exec.q()
+        checker = self.planner.arm_checker(q, self.others(), None, payload=payload)
+        end = min(1.0, (STANDOFF_M + CONTACT_DEPTH_M) / max(length_m, 1e-9))
+        if end <= progress or checker.valid(q[self.robot.arm_slice][None])[0]:
+            return ""
+        back = (end - progress) * length_m
+        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the pull line")
+        res = self.motion.follow_line(
+            line, line_duration(back, RETREAT_SPEED_MPS), out, start=progress, end=end
+        )
+        if res.stopped_by:
+            self.motion.back_out(res.executed, f"retreat: {res.stopped_by}", out)
+            return f"retreat: stopped, {res.stopped_by}"
+        self.motion.arm_history.append(res.executed)
+        return ""
+
+    def _to_drop(self, fruit: Fruit, payload: Payload, out: FruitOutcome) -> str:
+        """The held fruit to over the bin. Where the planner finds no arm path from where the
+        pull left the arm (it tried its whole budget), the arm goes home with the fruit first
+        and then to a drop configuration chosen from there. "" when it got there."""
+        reason = ""
+        for stage in ("drop", "drop from home"):
+            if stage != "drop":
+                self._event(f"{fruit.name}: {reason}; carrying the fruit home first", "WARN")
+                home = self.motion.move_arm(self.planner.home, out, None, stage, payload)
+                if home:
+                    return f"{reason}; then {home}"
+            drop = self.planner.drop_configuration(
+                self.exec.q(), self.others(), fruit, self.rng, payload, self._bin_contents()
+            )
+            if drop is None:
+                self.ik_failures += 1
+                return "no collision-free IK solution over the bin"
+            reason = self.motion.move_arm(drop, out, None, stage, payload)
+            if "arm planning failed" not in reason:
+                return reason
+        return reason
+
+    def recover(self, fruit: Fruit | None) -> str:
+        """Bring the arm home after a failed pick (suction off first). A start the planner
+        finds in collision is a state to escape, not an error: the executed motions since the
+        arm was last home are retraced newest-first, planning home after each. Returns "" when
+        the arm is home, else why not (the robot then cannot drive safely)."""
+        if fruit is not None and self.held == fruit.name:
+            self._release(fruit)
+            self.exec.hold(RELEASE_WAIT_S)  # let a dropped fruit fall before it is an obstacle
+        scratch = FruitOutcome(fruit.name if fruit is not None else "recover")
+        reason = ""
+        while not self._at_home():
+            reason = self.motion.move_arm(self.planner.home, scratch, None, "recover")
+            if not reason:
+                break
+            if not self.motion.arm_history:
+                self._event(f"cannot bring the arm home: {reason}", "ERROR")
+                return reason
+            self.motion.escapes += 1
+            self._event(f"recover: {reason}; retracing the last executed motion", "WARN")
+            self.motion.retrace(self.motion.arm_history.pop())
+        self.motion.arm_history.clear()
+        return ""
+
+    def _release(self, fruit: Fruit) -> None:
+        self.held = None
+        eq = self.world.model.equality(f"suction/{fruit.name}").id
+        if self.data.eq_active[eq]:
+            self.data.eq_active[eq] = 0
+            self._event(f"{fruit.name}: suction off")
+
+    def _in_base_frame(self, name: str) -> np.ndarray:
+        """Where fruit `name` is, in the `mobile_base` frame."""
+        body = self.world.model.body(f"fruit/{name}").id
+        base = self.world.model.body("mobile_base").id
+        rot = self.data.xmat[base].reshape(3, 3)
+        return rot.T @ (self.data.xpos[body] - self.data.xpos[base])
+
+    def _in_bin(self, fruit: Fruit) -> bool:
+        center, half = parts.bin_inner_box()
+        local = self._in_base_frame(fruit.name)
+        return bool(np.all(np.abs(local - np.array(center)) <= np.array(half) + 1e-3))
+
+    def _bin_contents(self) -> list[BinFruit]:
+        """The fruit lying in the bin now (as a camera over it would see them)."""
+        radius = {f.name: f.radius for f in self.world.scene.fruit}
+        return [
+            BinFruit(tuple(self._in_base_frame(n).tolist()), radius[n]) for n in sorted(self.in_bin)
+        ]
+
+    def _fail(self, out: FruitOutcome, reason: str, tally_done: bool = False) -> FruitOutcome:
+        if not tally_done:
+            tally = self.contacts.attempt
+            out.contacts, out.max_penetration_m = tally.steps_in_contact, tally.max_penetration_m
+            out.touched = sorted(tally.touched)
+        out.reason = reason
+        self._event(f"{out.name}: failed at {out.stage}: {reason}", "WARN")
+        return out
+
+    # -- the episode ---------------------------------------------------------------------
+    def next_fruit(self, remaining: list[Fruit]) -> Fruit:
+        """Nearest-first (the documented baseline): closest in the plane to the base."""
+        xy = self.exec.q()[:2]
+        return min(remaining, key=lambda f: float(np.hypot(f.pos[0] - xy[0], f.pos[1] - xy[1])))
+
+    def _try(self, fruit: Fruit) -> FruitOutcome:
+        """One pick of `fruit` (arm brought home first), then recovery if it failed."""
+        stuck = self.recover(None) if not self._at_home() else ""
+        if stuck:
+            reason = f"not attempted: the arm could not get home ({stuck})"
+            return FruitOutcome(fruit.name, not_attempted=True, stage="start", reason=reason)
+        outcome = self.pick(fruit)
+        if not outcome.picked and outcome.attempted:
+            self.recover(fruit)
+        return outcome
+
+    def run(self) -> list[FruitOutcome]:
+        """Every fruit is tried in turn; no failure ends the episode. A fruit that fails before
+        the cup touches it is tried once more after all the others (RETRY_STAGES). A fruit is
+        recorded as `not_attempted` (never as unreachable) only when the arm cannot get home
+        first."""
+        remaining = [f for f in self.world.scene.fruit if f.ripe]
+        if self.max_fruits is not None:
+            remaining = sorted(remaining, key=lambda f: f.name)[: self.max_fruits]
+        if self.recorder is not None:
+            self.recorder.log_static()
+            self.recorder.step(self.data)
+        self._event(f"episode start: {len(remaining)} fruit to pick")
+        retry: list[tuple[Fruit, FruitOutcome, int]] = []
+        while remaining:
+            fruit = self.next_fruit(remaining)
+            remaining.remove(fruit)
+            outcome = self._try(fruit)
+            if outcome.stage in RETRY_STAGES and not outcome.picked:
+                retry.append((fruit, outcome, len(self.in_bin)))
+                self._event(f"{fruit.name}: deferred, tried again after the others")
+                continue
+            self.outcomes.append(outcome)
+        for fruit, first, picked_before in retry:
+            if len(self.in_bin) == picked_before and first.stage == "stance":
+                self.outcomes.append(first)  # nothing was picked since: no obstacle has gone
+                continue
+            outcome = self._try(fruit)
+            outcome.tries = 2
+            self.outcomes.append(outcome)
+        self.contacts.new_attempt()
+        self._event("episode end")
+        return self.outcomes

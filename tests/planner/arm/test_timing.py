@@ -1,0 +1,80 @@
+"""Timed paths respect limits, start and end at rest at the exact waypoints, and stay valid."""
+
+import numpy as np
+import pytest
+
+from picksim.planner.arm.timing import time_parametrize
+
+V = np.array([1.0, 0.8, 1.5])
+A = np.array([2.0, 1.0, 3.0])
+
+
+def _check_limits(traj, slack=1.05):
+    assert np.all(np.abs(traj.velocities) <= V * slack + 1e-9)
+    acc = np.diff(traj.velocities, axis=0) / np.diff(traj.times)[:, None]
+    assert np.all(np.abs(acc) <= A * slack + 1e-6)
+
+
+def test_toppra_respects_limits_and_hits_endpoints():
+    wp = np.array([[0, 0, 0], [1.0, 0.5, 0.2], [1.5, 1.0, 0.0], [0.3, 1.2, -0.4]])
+    traj = time_parametrize(wp, V, A)
+    assert traj.method == "toppra"
+    np.testing.assert_allclose(traj.positions[0], wp[0], atol=1e-9)
+    np.testing.assert_allclose(traj.positions[-1], wp[-1], atol=1e-9)
+    np.testing.assert_allclose(traj.velocities[[0, -1]], 0.0, atol=1e-6)
+    _check_limits(traj)
+
+
+def test_duration_is_not_slower_than_rest_to_rest():
+    from picksim.planner.arm.timing import _segments
+
+    wp = np.array([[0, 0, 0], [1.0, 0.5, 0.2], [1.5, 1.0, 0.0]])
+    assert time_parametrize(wp, V, A).duration <= _segments(wp, V, A, 0.01).duration
+
+
+class _SlabChecker:
+    """Blocked: joint 0 in (0.3, 0.949) and joint 1 in (0.001, 0.9), just inside a path corner."""
+
+    dof = 3
+    lower = -np.full(3, 10.0)
+    upper = np.full(3, 10.0)
+
+    def valid(self, qs):
+        qs = np.atleast_2d(qs)
+        x, y = qs[:, 0], qs[:, 1]
+        return ~((x > 0.3) & (x < 0.949) & (y > 0.001) & (y < 0.9))
+
+    def edges_valid(self, a, b, resolution):
+        n = int(np.ceil(np.max(np.abs(b - a)) / resolution)) + 1
+        ts = np.linspace(0, 1, n)[:, None, None]
+        pts = a[None] + ts * (b - a)[None]
+        return self.valid(pts.reshape(-1, 3)).reshape(n, -1).all(axis=0)
+
+    def clearance(self, qs):
+        return np.where(self.valid(qs), 1.0, -1.0)
+
+
+def test_falls_back_to_exact_segments_when_spline_leaves_free_space():
+    # A sharp corner hugging the blocked region: the checked polyline is valid.
+    wp = np.array([[0.0, 0.0, 0.0], [0.95, 0.0, 0.0], [0.95, 1.0, 0.0]])
+    checker = _SlabChecker()
+    assert checker.edges_valid(wp[:-1], wp[1:], 0.005).all()
+    unchecked = time_parametrize(wp, V, A)
+    assert not checker.valid(unchecked.positions).all()  # the spline does cut the corner
+    traj = time_parametrize(wp, V, A, checker=checker)
+    assert traj.method == "segments"
+    assert checker.valid(traj.positions).all()
+    _check_limits(traj)
+
+
+def test_single_waypoint_holds():
+    traj = time_parametrize(np.array([[0.1, 0.2, 0.3]]), V, A)
+    assert traj.duration == 0.0
+    q, qd = traj.at(5.0)
+    np.testing.assert_allclose(q, [0.1, 0.2, 0.3]) and np.testing.assert_allclose(qd, 0.0)
+
+
+def test_sampling_interpolates():
+    traj = time_parametrize(np.array([[0.0, 0, 0], [1.0, 0, 0]]), V, A)
+    q, _ = traj.at(traj.duration / 2)
+    assert q[0] == pytest.approx(0.5, abs=0.02)

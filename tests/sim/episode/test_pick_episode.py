@@ -1,0 +1,120 @@
+"""The picking episode: fruit end up in the bin, the recording holds the episode, seeds repeat,
+unreachable fruit are recorded and skipped."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from picksim.robots import parts
+from picksim.scenes import generators
+from picksim.scenes.model import Fruit
+from picksim.sim.cli.main import main
+from picksim.sim.evaluation.episode_metrics import TIMING_KEYS
+from picksim.sim.recording.recording_reader import Recording
+
+SMALL = ["--scene", "orchard", "--seed", "0"]
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    """One recorded episode on a one-row, two-tree orchard (module-wide: it takes seconds)."""
+    from picksim.robots.robot import load_robot
+    from picksim.sim.episode.pick_episode import PickEpisode
+    from picksim.sim.recording.recording import EpisodeRecorder
+    from picksim.sim.world import build_world
+
+    out = tmp_path_factory.mktemp("pick")
+    scene = generators.generate("orchard", 0, rows=1, trees_per_row=2)
+    world = build_world(scene, load_robot())
+    recorder = EpisodeRecorder(world, out / "episode.rrd")
+    episode = PickEpisode(world, "de-astar", 0, recorder)
+    episode.run()
+    recorder.close()
+    return episode, Recording(out / "episode.rrd")
+
+
+def _in_bin(episode, name: str) -> bool:
+    model, data = episode.world.model, episode.data
+    center, half = parts.bin_inner_box()
+    base = model.body("mobile_base").id
+    body = model.body(f"fruit/{name}").id
+    local = data.xmat[base].reshape(3, 3).T @ (data.xpos[body] - data.xpos[base])
+    return bool(np.all(np.abs(local - np.array(center)) <= np.array(half) + 1e-3))
+
+
+def test_a_fruit_ends_in_the_bin_without_contacts(small_run):
+    episode, _ = small_run
+    picked = [o for o in episode.outcomes if o.picked]
+    assert picked, [(o.name, o.reason) for o in episode.outcomes]
+    for o in picked:
+        assert _in_bin(episode, o.name)
+        assert o.peak_stem_force_n > o.detach_force_n  # the stem broke under a real pull
+        assert o.contacts == 0
+    for o in episode.outcomes:
+        if not o.picked:
+            assert o.reason  # every failure says why
+    assert episode.contacts.total.steps_in_contact == sum(o.contacts for o in episode.outcomes)
+
+
+def test_recording_holds_poses_plans_and_events(small_run):
+    episode, rec = small_run
+    t = rec.times("robot/wrist_3_link")
+    assert t.min() == pytest.approx(0.0) and t.max() >= episode.data.time - 0.05
+    assert len(rec.values("robot/mobile_base", "Transform3D:translation")) == len(t)
+    plans = rec.paths("world/plans")
+    assert any(p.endswith("_pregrasp") for p in plans) and any(p.endswith("_base") for p in plans)
+    texts = rec.texts()
+    assert any("suction on" in x for x in texts) and any("stem gave way" in x for x in texts)
+    assert rec.static("world/tcp/trace", "LineStrips3D:strips")
+    # the executed TCP path moves: the robot really drove and reached
+    tcp = np.array([row[0] for row in rec.values("world/tcp", "Points3D:positions")])
+    assert np.ptp(tcp[:, 0]) > 0.3
+
+
+def _metrics(out_dir) -> dict:
+    metrics = json.loads((out_dir / "metrics.json").read_text())
+    return {k: v for k, v in metrics.items() if k not in TIMING_KEYS}
+
+
+def test_same_seed_same_metrics(tmp_path):
+    args = [*SMALL, "--fruits", "2", "--no-record"]
+    assert main(["run", *args, "--out", str(tmp_path / "a")]) == 0
+    assert main(["run", *args, "--out", str(tmp_path / "b")]) == 0
+    a, b = _metrics(tmp_path / "a"), _metrics(tmp_path / "b")
+    assert a == b
+    for key in (
+        "fruits_total",
+        "fruits_reachable",
+        "success_all",
+        "cycle_time_s",
+        "picks_per_hour",
+        "planning_time_s",
+        "path_length_joint_rad",
+        "path_length_tcp_m",
+        "robot_obstacle_contacts",
+        "max_penetration_m",
+        "ik_failures",
+        "tracking_error_max_rad",
+        "replans",
+        "sim_time_s",
+        "fruit",
+    ):
+        assert key in json.loads((tmp_path / "a" / "metrics.json").read_text())
+
+
+def test_unreachable_fruit_is_recorded_and_the_episode_goes_on(tmp_path):
+    from picksim.robots.robot import load_robot
+    from picksim.sim.episode.pick_episode import PickEpisode
+    from picksim.sim.world import build_world
+
+    scene = generators.generate("orchard", 0, rows=1, trees_per_row=2)
+    high = Fruit("sky_apple", (0.0, -1.2, 3.2), 0.04, (0.0, -1.2, 3.27), 10.0)
+    scene = dataclasses.replace(scene, fruit=(high, *scene.fruit))
+    episode = PickEpisode(build_world(scene, load_robot()), "de-astar", 0, None)
+    outcomes = {o.name: o for o in episode.run()}
+    sky = outcomes["sky_apple"]
+    assert not sky.reachable and not sky.picked and "unreachable" in sky.reason
+    assert len(outcomes) == len(scene.fruit)
+    assert any(o.picked for o in outcomes.values())

@@ -1,0 +1,118 @@
+"""Checked = executed, and failures that do not end the episode.
+
+- the arm near the fruit is commanded along the very joint path that was checked;
+- a line through an obstacle is refused before the arm moves;
+- an unexpected MuJoCo contact stops the motion at once and the arm backs out the way it came;
+- a start the planner finds in collision is escaped by retracing, not given up on.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from picksim.planner.pick.pick_planner import PickPlanner
+from picksim.planner.pick.stance import REACH_ARM_Q
+from picksim.robots.robot import load_robot
+from picksim.scenes.generators import generate
+from picksim.scenes.model import Primitive
+from picksim.sim.episode.approach import follow_path
+from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
+from picksim.sim.world import build_world
+
+SCENE = generate("orchard", 0, rows=1, trees_per_row=2)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot()
+
+
+def _tcp(robot, q):
+    return robot.tcp_pose(q).translation
+
+
+def _reach_goal(episode) -> np.ndarray:
+    """REACH_ARM_Q, checked free in the episode's own planning model."""
+    q = episode.exec.q()
+    q[episode.robot.arm_slice] = REACH_ARM_Q
+    checker = episode.planner.arm_checker(q, episode.others(), None)
+    assert checker.valid(REACH_ARM_Q[None])[0]
+    return q
+
+
+def _box_at(point, half=0.03, name="surprise") -> Primitive:
+    return Primitive(name, "box", (half, half, half), tuple(float(x) for x in point), kind="wall")
+
+
+def _distance_to_polyline(q: np.ndarray, path: np.ndarray) -> float:
+    a, b = path[:-1], path[1:]
+    d = b - a
+    t = np.clip(
+        np.einsum("ij,ij->i", q - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-30), 0, 1
+    )
+    return float(np.min(np.linalg.norm(a + t[:, None] * d - q, axis=1)))
+
+
+def test_a_line_is_executed_along_the_checked_joint_path(robot):
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    out = FruitOutcome("line")
+    assert episode.motion.move_arm(REACH_ARM_Q, out, None, "reach") == ""
+    q = episode.exec.q()
+    tcp = _tcp(robot, q)
+    axis = robot.tcp_pose(q).rotation[:, 2]
+    line, why = episode.planner.checked_line(q, tcp + 0.08 * axis, axis, episode.others(), None)
+    assert line is not None, why
+    res = follow_path(episode.exec, line, 1.0)
+    assert res.completed
+    arm = episode.robot.arm_slice
+    worst = max(_distance_to_polyline(s, line[:, arm]) for s in res.executed)
+    assert worst < 1e-9  # every commanded sample lies on the checked segments
+    assert np.linalg.norm(_tcp(robot, episode.exec.q()) - (tcp + 0.08 * axis)) < 0.005
+
+
+def test_a_line_through_an_obstacle_is_refused(robot):
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    q = episode.exec.q()
+    tcp, axis = _tcp(robot, q), robot.tcp_pose(q).rotation[:, 2]
+    blocked = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, _box_at(tcp + 0.1 * axis)))
+    planner = PickPlanner(robot, blocked, "de-astar", 0)
+    line, why = planner.checked_line(q, tcp + 0.2 * axis, axis, episode.others(), None)
+    assert line is None and "collision" in why
+
+
+def test_an_unexpected_contact_stops_the_motion_and_the_arm_backs_out(robot):
+    # MuJoCo has a box where the arm is going; the planner was not told about it.
+    probe = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    goal_tcp = _tcp(robot, _reach_goal(probe))
+    world = build_world(
+        dataclasses.replace(SCENE, primitives=(*SCENE.primitives, _box_at(goal_tcp, 0.04))), robot
+    )
+    episode = PickEpisode(world, "de-astar", 0, None)
+    episode.planner = PickPlanner(robot, SCENE, "de-astar", 0)
+    start = episode.exec.q()
+    out = FruitOutcome("x")
+    reason = episode.motion.move_arm(REACH_ARM_Q, out, None, "reach")
+    assert "stopped, contact" in reason and "surprise" in reason
+    assert episode.contact_stops == 1
+    assert episode.contacts.attempt.steps_in_contact < 60  # stopped, not pressed on
+    assert np.max(np.abs(episode.exec.q() - start)) < 0.02  # back where it came from
+    assert episode.contacts.last_hit is None
+    assert episode.motion.arm_history == []  # the motion was undone, nothing to retrace
+
+
+def test_a_start_in_collision_is_escaped_by_retracing(robot):
+    # The planner believes in a box around the tool that MuJoCo does not have: planning from
+    # there says "start is in collision", as after a retreat that ends near a shelf board.
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    q = episode.exec.q()
+    ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, _box_at(_tcp(robot, q))))
+    episode.planner = PickPlanner(robot, ghost, "de-astar", 0)
+    plan = episode.planner.arm_path(q, episode.planner.home, episode.others(), None)
+    assert "start is in collision" in plan.reason
+    assert episode.recover(None) == ""
+    assert episode.escapes == 1
+    assert episode._at_home()
+    assert episode.contacts.total.steps_in_contact + episode.contacts.attempt.steps_in_contact == 0
