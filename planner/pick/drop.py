@@ -35,6 +35,8 @@ SPOTS_PER_SIDE = 3
 """The bin's floor is split into SPOTS_PER_SIDE x SPOTS_PER_SIDE drop spots."""
 DROP_SPOTS_TRIED = 3
 """Spots tried, lowest pile first, before the drop is given up."""
+EXCLUDE_RAD = 0.05
+"""Two drop configurations closer than this (max-norm) are the same one to `exclude`."""
 
 
 @dataclass(frozen=True)
@@ -74,20 +76,27 @@ def drop_configuration(
     rng: np.random.Generator,
     payload: Payload | None = None,
     contents: Sequence[BinFruit] = (),
+    exclude: Sequence[np.ndarray] = (),
 ) -> np.ndarray | None:
     """Arm joints holding the fruit over a spot of the base's bin, cup pointing down, such that
     the arm is collision-free AND clear of the fruit's fall: a vertical column from under the
     fruit down to the bin's rim is an obstacle too (an arm folded under the drop point would
     catch the fruit); so is the `payload`, the fruit in the cup. Spots are tried lowest pile
-    first (`drop_spots`), at each the lowest of DROP_HEIGHTS_M (above the rim) that works."""
+    first (`drop_spots`), at each the lowest of DROP_HEIGHTS_M (above the rim) that works.
+    Arm configurations within EXCLUDE_RAD of one in `exclude` (ones the arm planner found no
+    path to) do not count."""
     for spot in drop_spots(fruit.radius, contents)[:DROP_SPOTS_TRIED]:
-        arm = _drop_at(planner, q, hanging, fruit, rng, payload, spot)
+        arm = _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude)
         if arm is not None:
             return arm
     return None
 
 
-def _drop_at(planner, q, hanging, fruit, rng, payload, spot) -> np.ndarray | None:
+def _excluded(arm: np.ndarray, exclude: Sequence[np.ndarray]) -> bool:
+    return any(float(np.max(np.abs(arm - e))) < EXCLUDE_RAD for e in exclude)
+
+
+def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude) -> np.ndarray | None:
     robot = planner.robot
     center, half = parts.bin_inner_box()
     c, s = np.cos(q[2]), np.sin(q[2])
@@ -121,7 +130,7 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot) -> np.ndarray | Non
         for seed in seeds:
             res = planner.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=4)
             arm = res.q[robot.arm_slice]
-            if res.ok and checker.valid(arm[None])[0]:
+            if res.ok and checker.valid(arm[None])[0] and not _excluded(arm, exclude):
                 return arm
     # From the usual seeds IK keeps landing on the same one or two arm shapes (over the
     # shoulder, or reaching across the drop point); under a low branch both can fail while
@@ -136,7 +145,7 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot) -> np.ndarray | Non
             seed[robot.arm_slice] = rng.uniform(-np.pi, np.pi, 6)
             res = planner.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=1)
             arm = res.q[robot.arm_slice]
-            if res.ok and checker.valid(arm[None])[0]:
+            if res.ok and checker.valid(arm[None])[0] and not _excluded(arm, exclude):
                 found.append(arm)
         if found:
             return min(found, key=lambda a: float(np.linalg.norm(a - here)))

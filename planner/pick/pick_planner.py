@@ -45,7 +45,10 @@ from picksim.scenes.model import Fruit, Primitive, Scene
 
 ARM_PLAN_EXPANSIONS = 5000
 """The arm planner's budget in lattice expansions: the outcome of a query depends on the work
-done, never on how busy the machine is."""
+done, never on how busy the machine is. A retry after a failure may ask for a multiple
+(`effort`; RETRY_EFFORT)."""
+RETRY_EFFORT = 4
+"""The budget multiple of a retry: 4 x 5000 fits RRT-Connect's own cap (20000 iterations)."""
 ARM_PLAN_SAFETY_S = 60.0
 """A wall-clock cap far above normal use (a query takes milliseconds to a second): only a safety
 net. When it fires the query counts in `safety_net_hits`, since its outcome then depends on
@@ -349,9 +352,10 @@ class PickPlanner:
         hanging: list[Fruit],
         target: Fruit | None,
         payload: Payload | None = None,
+        effort: int = 1,
     ) -> PlanResult:
         """A collision-free arm path (K, 6) from q's arm to `arm_goal`, base held at q's base
-        (carrying `payload`, if given)."""
+        (carrying `payload`, if given), on `effort` x ARM_PLAN_EXPANSIONS of work."""
         t0 = time.perf_counter()
         self._queries += 1
         checker = self.arm_checker(q, hanging, target, payload=payload)
@@ -359,7 +363,7 @@ class PickPlanner:
             checker=checker,
             start=q[self.robot.arm_slice],
             goals=np.asarray(arm_goal, dtype=float),
-            budget=Budget(max_expansions=ARM_PLAN_EXPANSIONS, max_seconds=ARM_PLAN_SAFETY_S),
+            budget=Budget(effort * ARM_PLAN_EXPANSIONS, ARM_PLAN_SAFETY_S),
             seed=self.seed * 1000 + self._queries,
         )
         out = self.arm_planner.plan(problem)
@@ -400,9 +404,11 @@ class PickPlanner:
         rng: np.random.Generator,
         payload: Payload | None = None,
         contents: Sequence[BinFruit] = (),
+        exclude: Sequence[np.ndarray] = (),
     ) -> np.ndarray | None:
-        """Arm joints holding the fruit over the lowest free spot of the bin (`drop`)."""
-        return drop_configuration(self, q, hanging, fruit, rng, payload, contents)
+        """Arm joints holding the fruit over the lowest free spot of the bin (`drop`), none
+        of those in `exclude`."""
+        return drop_configuration(self, q, hanging, fruit, rng, payload, contents, exclude)
 
     @property
     def home(self) -> np.ndarray:

@@ -120,14 +120,16 @@ class GuardedMotion:
         target: Fruit | None,
         stage: str,
         payload: Payload | None = None,
+        effort: int = 1,
     ) -> str:
-        """Plan and execute a free arm motion; on an unexpected contact stop and back out.
-        A start the planner finds in collision is escaped first (`_escape`)."""
+        """Plan (on `effort` x the usual budget) and execute a free arm motion; on an unexpected
+        contact stop and back out. A start the planner finds in collision is escaped first
+        (`_escape`)."""
         q = self.exec.q()
-        plan = self.planner.arm_path(q, goal, self.others(), target, payload)
+        plan = self.planner.arm_path(q, goal, self.others(), target, payload, effort)
         if "start is in collision" in plan.reason and self.escape(target, payload, outcome):
             q = self.exec.q()
-            plan = self.planner.arm_path(q, goal, self.others(), target, payload)
+            plan = self.planner.arm_path(q, goal, self.others(), target, payload, effort)
         t = float(self.data.time)
         if self.recorder is not None:
             self.recorder.scalar(t, f"plots/planning_s/{stage}", plan.stats.total_seconds)

@@ -9,14 +9,14 @@ pick a failure, and a fruit counts as picked only when its body ends inside the 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick.drop import BinFruit
-from picksim.planner.pick.pick_planner import Payload, PickPlanner
+from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
 from picksim.planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
 from picksim.robots import parts
 from picksim.scenes.model import Fruit
@@ -43,6 +43,8 @@ PULL_DISTANCE_M = 0.12
 LINE_SPEED_SCALE = 0.15
 """Cartesian approach and pull run at this fraction of the joint limits."""
 RELEASE_WAIT_S = 0.6
+DROP_TRIES = 2
+"""Drop configurations tried from each start (where the pull ended, then home)."""
 RETRY_STAGES = ("stance", "base", "pregrasp")
 """A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
 more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
@@ -277,11 +279,18 @@ class PickEpisode:
         self.held = fruit.name
         payload = self._payload(fruit)
         out.stage = "retreat"
+        self._retreated = False
         reason = self._retreat(fruit, line, pulled.progress, length, payload, out)
         if reason:
             return self._fail(out, reason)
         out.stage = "drop"
-        reason = self._to_drop(fruit, payload, out)
+
+        def back_off() -> str:  # the rest of the way back along the pull line, if not done yet
+            if self._retreated:
+                return ""
+            return self._retreat(fruit, line, pulled.progress, length, payload, out, True)
+
+        reason = self._to_drop(fruit, payload, out, back_off)
         if reason:  # recover() lets go of the fruit and waits for it to fall
             return self._fail(out, reason)
         self._release(fruit)
@@ -324,15 +333,17 @@ class PickEpisode:
         length_m: float,
         payload: Payload,
         out: FruitOutcome,
+        always: bool = False,
     ) -> str:
         """When the fruit in the cup is too close to the tree for the drop motion to start
-        (it came off its stem next to branches and leaves), go on backing out along the checked
-        pull line to the pre-grasp distance."""
+        (it came off its stem next to branches and leaves), or `always`, go on backing out
+        along the checked pull line to the pre-grasp distance."""
         q = self.exec.q()
         checker = self.planner.arm_checker(q, self.others(), None, payload=payload)
         end = min(1.0, (STANDOFF_M + CONTACT_DEPTH_M) / max(length_m, 1e-9))
-        if end <= progress or checker.valid(q[self.robot.arm_slice][None])[0]:
+        if end <= progress or (not always and checker.valid(q[self.robot.arm_slice][None])[0]):
             return ""
+        self._retreated = True
         back = (end - progress) * length_m
         self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the pull line")
         res = self.motion.follow_line(
@@ -344,26 +355,40 @@ class PickEpisode:
         self.motion.arm_history.append(res.executed)
         return ""
 
-    def _to_drop(self, fruit: Fruit, payload: Payload, out: FruitOutcome) -> str:
-        """The held fruit to over the bin. Where the planner finds no arm path from where the
-        pull left the arm (it tried its whole budget), the arm goes home with the fruit first
-        and then to a drop configuration chosen from there. "" when it got there."""
-        reason = ""
-        for stage in ("drop", "drop from home"):
+    def _to_drop(
+        self, fruit: Fruit, payload: Payload, out: FruitOutcome, back_off: Callable[[], str]
+    ) -> str:
+        """The held fruit to over the bin. Where the planner finds no arm path to the drop
+        configuration (it spent its whole budget), another one is chosen (DROP_TRIES in all);
+        if none is reachable from where the pull left the arm, the arm backs out along the pull
+        line to the pre-grasp distance (`back_off`: the way the cup came in), carries the fruit
+        home and tries again from there, planning on RETRY_EFFORT x the usual budget. "" when
+        it got there."""
+        reason, tried = "", []
+        for stage, effort in (("drop", 1), ("drop from home", RETRY_EFFORT)):
             if stage != "drop":
                 self._event(f"{fruit.name}: {reason}; carrying the fruit home first", "WARN")
-                home = self.motion.move_arm(self.planner.home, out, None, stage, payload)
+                backed = back_off()
+                if backed:
+                    return f"{reason}; then {backed}"
+                home = self.motion.move_arm(self.planner.home, out, None, "home with the fruit",
+                                            payload, effort)  # fmt: skip
                 if home:
                     return f"{reason}; then {home}"
-            drop = self.planner.drop_configuration(
-                self.exec.q(), self.others(), fruit, self.rng, payload, self._bin_contents()
-            )
-            if drop is None:
-                self.ik_failures += 1
-                return "no collision-free IK solution over the bin"
-            reason = self.motion.move_arm(drop, out, None, stage, payload)
-            if "arm planning failed" not in reason:
-                return reason
+            for _ in range(DROP_TRIES):
+                drop = self.planner.drop_configuration(
+                    self.exec.q(), self.others(), fruit, self.rng, payload,
+                    self._bin_contents(), tried,
+                )  # fmt: skip
+                if drop is None:
+                    if not tried:
+                        self.ik_failures += 1
+                        return "no collision-free IK solution over the bin"
+                    break
+                tried.append(drop)
+                reason = self.motion.move_arm(drop, out, None, stage, payload, effort)
+                if "arm planning failed" not in reason:
+                    return reason
         return reason
 
     def recover(self, fruit: Fruit | None) -> str:

@@ -82,3 +82,17 @@ def test_drop_pose_found_under_a_low_branch(robot, under_a_branch, monkeypatch):
     local = np.array([[c, s], [-s, c]]) @ (tcp[:2] - q[:2])
     assert np.all(np.abs(local - np.array(center[:2])) < 1e-3)  # over the bin's middle
     assert planner.arm_path(q, drop, hanging, None, payload).solved
+
+
+def test_an_excluded_drop_pose_gives_way_to_another_one(robot, under_a_branch):
+    """Where the arm planner found no path to a drop pose, the episode asks for another: every
+    pose it returns is free and none is within EXCLUDE_RAD of an excluded one."""
+    planner, fruit, hanging, payload = under_a_branch
+    q = SEED_35_AFTER_PULL
+    first = planner.drop_configuration(q, hanging, fruit, np.random.default_rng(0), payload)
+    second = planner.drop_configuration(
+        q, hanging, fruit, np.random.default_rng(0), payload, exclude=[first]
+    )
+    assert first is not None and second is not None
+    assert np.max(np.abs(second - first)) >= drop_module.EXCLUDE_RAD
+    assert planner.arm_checker(q, hanging, None, payload=payload).valid(second[None])[0]
