@@ -325,7 +325,7 @@ class PickPlanner:
             self.ik, found.q, contact, found.axis, checker, self.base.base_ok, drive_check,
             arm_check,
         )  # fmt: skip
-        if line is None:  # cannot happen: the oracle judged it with the same tests
+        if line is None:  # the oracle's tests, plus the arm path from home (`drive_check`)
             return StanceFailure(f"wide search: {why}", tried, failure.ik_failures)
         arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - HOME_ARM_Q))
         return Stance(found.q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)

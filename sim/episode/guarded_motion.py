@@ -10,13 +10,14 @@ escaped by retracing them to the nearest configuration the planning model calls 
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
 
 from picksim.planner.arm.path import path_length
 from picksim.planner.arm.timing import Trajectory, time_parametrize
-from picksim.planner.pick.pick_planner import Payload, PickPlanner
+from picksim.planner.pick.pick_planner import PAYLOAD_MARGIN_M, Payload, PickPlanner
 from picksim.scenes.model import Fruit
 from picksim.sim.episode.approach import LineResult, follow_path
 from picksim.sim.episode.contact_monitor import ContactMonitor
@@ -27,6 +28,12 @@ from picksim.sim.world import World
 
 FREE_SPEED_SCALE = 0.6
 """Free arm motions run at this fraction of the joint limits."""
+PAYLOAD_SNUG_M = PAYLOAD_MARGIN_M - 0.002
+"""How much of the held fruit's margin a motion gives up when it starts inside it (and only
+then): the fruit keeps 2 mm from the real obstacles instead of PAYLOAD_MARGIN_M. Shelf seeds
+7000-7049: in 9 of 648 picks the drop started with the held fruit inside its margin in the
+planning model (seed 7012: 0.4 mm inside, of the board under it; seed 7016: 5.6 mm), and there
+was no start to plan from."""
 BACK_OUT_SPEED_RAD_S = 0.5
 """Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
 TRACKING_TUBE_RAD = 0.05
@@ -130,6 +137,15 @@ class GuardedMotion:
         if "start is in collision" in plan.reason and self.escape(target, payload, outcome):
             q = self.exec.q()
             plan = self.planner.arm_path(q, goal, self.others(), target, payload, effort)
+        if "start is in collision" in plan.reason and payload is not None:
+            # The fruit came off its stem within its clearance margin of something (a shelf
+            # board under it): every motion it made with the arm is in there too, so there is
+            # nothing to retrace. Plan this motion with the fruit's margin cut to 2 mm.
+            snug = dataclasses.replace(payload, radius=payload.radius - PAYLOAD_SNUG_M)
+            retry = self.planner.arm_path(q, goal, self.others(), target, snug, effort)
+            if retry.solved:
+                self.event(f"{stage}: the held fruit is inside its margin; planned with 2 mm")
+                plan, payload = retry, snug
         t = float(self.data.time)
         if self.recorder is not None:
             self.recorder.scalar(t, f"plots/planning_s/{stage}", plan.stats.total_seconds)
