@@ -1,8 +1,18 @@
-"""What became of one fruit in an episode (a row of metrics.json's `fruit`)."""
+"""What became of one fruit in an episode: its record (a row of metrics.json's `fruit`), and
+where it is relative to the robot's bin as MuJoCo has it now (the judge of a pick: the fruit's
+body inside the bin's volume; and the pile that the next drop aims at)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from picksim.planner.pick.drop import BinFruit
+from picksim.robots import parts
+from picksim.sim.world import World
 
 
 @dataclass
@@ -28,3 +38,30 @@ class FruitOutcome:
     arm_time_s: float = 0.0
     joint_path_rad: float = 0.0
     tcp_path_m: float = 0.0
+
+
+BIN_TOLERANCE_M = 1e-3
+"""A fruit's centre this far outside the bin's inner box still counts as inside."""
+
+
+def in_base_frame(world: World, data: mujoco.MjData, name: str) -> np.ndarray:
+    """Where fruit `name` is, in the `mobile_base` frame."""
+    body = world.model.body(f"fruit/{name}").id
+    base = world.model.body("mobile_base").id
+    rot = data.xmat[base].reshape(3, 3)
+    return rot.T @ (data.xpos[body] - data.xpos[base])
+
+
+def in_bin(world: World, data: mujoco.MjData, name: str) -> bool:
+    """Whether fruit `name`'s centre lies inside the bin's inner box."""
+    center, half = parts.bin_inner_box()
+    local = in_base_frame(world, data, name)
+    return bool(np.all(np.abs(local - np.array(center)) <= np.array(half) + BIN_TOLERANCE_M))
+
+
+def bin_contents(world: World, data: mujoco.MjData, names: Iterable[str]) -> list[BinFruit]:
+    """The fruit `names` (those in the bin) where they lie now, as a camera over it would see."""
+    radius = {f.name: f.radius for f in world.scene.fruit}
+    return [
+        BinFruit(tuple(in_base_frame(world, data, n).tolist()), radius[n]) for n in sorted(names)
+    ]

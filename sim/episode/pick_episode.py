@@ -15,10 +15,8 @@ from typing import Any
 import numpy as np
 
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
-from picksim.planner.pick.drop import BinFruit
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
 from picksim.planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
-from picksim.robots import parts
 from picksim.scenes.model import Fruit
 from picksim.sim.episode.approach import (
     APPROACH_SPEED_MPS,
@@ -32,7 +30,7 @@ from picksim.sim.episode.approach import (
 from picksim.sim.episode.contact_monitor import ContactMonitor
 from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
-from picksim.sim.episode.fruit_outcome import FruitOutcome
+from picksim.sim.episode.fruit_outcome import FruitOutcome, bin_contents, in_bin
 from picksim.sim.episode.guarded_motion import GuardedMotion
 from picksim.sim.episode.stem_monitor import StemMonitor
 from picksim.sim.episode.sway import SwayDriver
@@ -295,7 +293,7 @@ class PickEpisode:
             return self._fail(out, reason)
         self._release(fruit)
         self.exec.hold(RELEASE_WAIT_S)
-        inside = self._in_bin(fruit)
+        inside = in_bin(self.world, self.data, fruit.name)
         if inside:
             self.contacts.add_payload(fruit_geom)
             self.in_bin.add(fruit.name)
@@ -378,7 +376,7 @@ class PickEpisode:
             for _ in range(DROP_TRIES):
                 drop = self.planner.drop_configuration(
                     self.exec.q(), self.others(), fruit, self.rng, payload,
-                    self._bin_contents(), tried,
+                    bin_contents(self.world, self.data, self.in_bin), tried,
                 )  # fmt: skip
                 if drop is None:
                     if not tried:
@@ -420,25 +418,6 @@ class PickEpisode:
         if self.data.eq_active[eq]:
             self.data.eq_active[eq] = 0
             self._event(f"{fruit.name}: suction off")
-
-    def _in_base_frame(self, name: str) -> np.ndarray:
-        """Where fruit `name` is, in the `mobile_base` frame."""
-        body = self.world.model.body(f"fruit/{name}").id
-        base = self.world.model.body("mobile_base").id
-        rot = self.data.xmat[base].reshape(3, 3)
-        return rot.T @ (self.data.xpos[body] - self.data.xpos[base])
-
-    def _in_bin(self, fruit: Fruit) -> bool:
-        center, half = parts.bin_inner_box()
-        local = self._in_base_frame(fruit.name)
-        return bool(np.all(np.abs(local - np.array(center)) <= np.array(half) + 1e-3))
-
-    def _bin_contents(self) -> list[BinFruit]:
-        """The fruit lying in the bin now (as a camera over it would see them)."""
-        radius = {f.name: f.radius for f in self.world.scene.fruit}
-        return [
-            BinFruit(tuple(self._in_base_frame(n).tolist()), radius[n]) for n in sorted(self.in_bin)
-        ]
 
     def _fail(self, out: FruitOutcome, reason: str, tally_done: bool = False) -> FruitOutcome:
         if not tally_done:
