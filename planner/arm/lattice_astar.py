@@ -120,6 +120,22 @@ def _neighbours(k, moves, klo, khi, stride, offset, root, step, target, costs, g
     return idx[:n], keys[:n], qs[:n], g + costs[idx[:n]], h
 
 
+@nb.njit(cache=True)
+def _nearest(qs, n, q, radius, limit, count):
+    """The (at most `count`) rows of qs[:n] nearest to q, nearest first, that are within
+    `radius` and closer than `limit`: their indices and distances. Compiled: it runs on every
+    expansion, where numpy's per-call overhead dominated."""
+    d = np.empty(n)
+    for i in range(n):
+        s = 0.0
+        for k in range(q.shape[0]):
+            s += (qs[i, k] - q[k]) ** 2
+        d[i] = np.sqrt(s)
+    keep = np.flatnonzero((d <= radius) & (d < limit))
+    order = keep[np.argsort(d[keep], kind="mergesort")][:count]
+    return order, d[order]
+
+
 class _Lattice:
     """Keys, bounds and checks shared by both sides, with the node validity cache."""
 
@@ -324,17 +340,13 @@ class LatticeAStar:
     @staticmethod
     def _shoot(lat: _Lattice, side: _Side, u: int, other: _Side, best: float):
         """Valid shots from u to the `shots` nearest closed nodes of the other side."""
-        n = len(other)
         qu, radius = side.closed_q[u], lat.opts.goal_radius or lat.step * math.sqrt(lat.c.dof)
-        d = np.linalg.norm(other.closed_q[:n] - qu, axis=1)
-        near = np.flatnonzero((d <= radius) & (side.g[u] + d < best))
-        if len(near) > lat.opts.shots:
-            near = near[np.argpartition(d[near], lat.opts.shots - 1)[: lat.opts.shots]]
-        near = near[np.argsort(d[near])].tolist()
-        if not near:
+        near, d = _nearest(other.closed_q, len(other), qu, radius, best - side.g[u],
+                           lat.opts.shots)  # fmt: skip
+        if len(near) == 0:
             return []
         ok = lat.edges_ok(np.repeat(qu[None], len(near), 0), other.closed_q[near])
-        return [(j, float(d[j])) for j, good in zip(near, ok) if good]
+        return [(j, dj) for j, dj, good in zip(near.tolist(), d.tolist(), ok) if good]
 
     @staticmethod
     def _join(fwd: _Side, bwd: _Side, a: int, z: int):
