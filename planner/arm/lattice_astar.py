@@ -21,6 +21,9 @@
   the path found is re-checked at the problem's resolution and, if it fails, the search runs
   once more checking at that resolution, so a returned path always passes the re-check.
 - Moves: "axis" (2 dof unit steps) or "diagonal" (also the 4 C(dof, 2) two-joint diagonals).
+- Where the checker is made of sphere models (`SphereChecker`, `AllOf` of them: MBM and the
+  episodes), the search runs compiled (`lattice_core`: same nodes, checks and counts, ~2-3x
+  faster on MBM box); any other checker gets this module's Python search.
 """
 
 from __future__ import annotations
@@ -31,9 +34,9 @@ import math
 import time
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
+from picksim.planner.arm import lattice_core as core
 from picksim.planner.arm.path import invalid_segments, path_length
 from picksim.planner.arm.problem import (
     CountingChecker,
@@ -43,6 +46,7 @@ from picksim.planner.arm.problem import (
     Status,
     query_options,
 )
+from picksim.planner.collision.sphere_checker import packed_models
 
 
 @dataclass(frozen=True)
@@ -88,54 +92,6 @@ def move_table(dof: int, moves: str) -> np.ndarray:
     return np.array(out)
 
 
-@nb.njit(cache=True)
-def _neighbours(k, moves, klo, khi, stride, offset, root, step, target, costs, g):
-    """For the in-bounds moves from lattice point k: move index, key, configuration, g and h
-    (distance to the nearest target row). Compiled: numpy's per-call overhead dominated."""
-    m, dof = moves.shape
-    idx = np.empty(m, np.int64)
-    keys = np.empty(m, np.int64)
-    qs = np.empty((m, dof))
-    n = 0
-    for i in range(m):
-        key = offset
-        inside = True
-        for d in range(dof):
-            kd = k[d] + moves[i, d]
-            if kd < klo[d] or kd > khi[d]:
-                inside = False
-                break
-            key += (kd - klo[d]) * stride[d]
-            qs[n, d] = root[d] + step * kd
-        if inside:
-            idx[n], keys[n] = i, key
-            n += 1
-    h = np.full(n, np.inf)
-    for j in range(n):
-        for t in range(len(target)):
-            s = 0.0
-            for d in range(dof):
-                s += (qs[j, d] - target[t, d]) ** 2
-            h[j] = min(h[j], np.sqrt(s))
-    return idx[:n], keys[:n], qs[:n], g + costs[idx[:n]], h
-
-
-@nb.njit(cache=True)
-def _nearest(qs, n, q, radius, limit, count):
-    """The (at most `count`) rows of qs[:n] nearest to q, nearest first, that are within
-    `radius` and closer than `limit`: their indices and distances. Compiled: it runs on every
-    expansion, where numpy's per-call overhead dominated."""
-    d = np.empty(n)
-    for i in range(n):
-        s = 0.0
-        for k in range(q.shape[0]):
-            s += (qs[i, k] - q[k]) ** 2
-        d[i] = np.sqrt(s)
-    keep = np.flatnonzero((d <= radius) & (d < limit))
-    order = keep[np.argsort(d[keep], kind="mergesort")][:count]
-    return order, d[order]
-
-
 class _Lattice:
     """Keys, bounds and checks shared by both sides, with the node validity cache."""
 
@@ -150,7 +106,12 @@ class _Lattice:
         self.moves = move_table(checker.dof, opts.moves)
         self.costs = np.linalg.norm(self.moves, axis=1) * self.step
         self.node_ok: dict[int, bool] = {}
+        self.table = list(core.new_table())  # the compiled search's node_ok
         self.resolution = opts.search_resolution
+
+    def fits_int64(self) -> bool:
+        """The compiled search's keys (key * 2 + side) cannot overflow."""
+        return len(self.roots) * self.total < 2**61
 
     def keys(self, r: int, k: np.ndarray) -> list[int]:
         return ((k - self.klo[r]) @ self.strides[r] + r * self.total).tolist()
@@ -237,7 +198,7 @@ class _Side:
         valid (one batched call each) and that improve g. Lazy: all not known to be in
         collision, unchecked, since a cheaper entry may still fail its edge check."""
         lat, r = self.lat, self.root[u]
-        moves, keys, qv, g, h = _neighbours(
+        moves, keys, qv, g, h = core.neighbours(
             self.k[u], lat.moves, lat.klo[r], lat.khi[r], lat.strides[r], r * lat.total,
             lat.roots[r], lat.step, self.target, lat.costs, self.g[u],
         )  # fmt: skip
@@ -272,9 +233,31 @@ class _Side:
 class LatticeAStar:
     """`Planner` for the classic (`astar`) and improved (`improved-astar`) lattice A*."""
 
-    def __init__(self, options: LatticeOptions | None = None, name: str = "improved-astar"):
+    def __init__(
+        self,
+        options: LatticeOptions | None = None,
+        name: str = "improved-astar",
+        compiled: bool = True,
+    ):
         self.options = options or LatticeOptions()
         self.name = name
+        self.compiled = compiled  # False: the Python search, whatever the checker
+
+    def _search_compiled(self, lat: _Lattice, packed, max_exp: float, deadline: float):
+        """`_search` in one compiled call (`lattice_core.search`): same result, same counts."""
+        opts = lat.opts
+        radius = opts.goal_radius or lat.step * math.sqrt(lat.c.dof)
+        left = np.iinfo(np.int64).max if max_exp == math.inf else int(max_exp)
+        code, path, expanded, checked, *lat.table = core.search(
+            lat.roots, lat.step, lat.klo, lat.khi, lat.strides, lat.total, lat.moves, lat.costs,
+            float(opts.weight), float(radius), int(opts.shots), bool(opts.lazy),
+            bool(opts.bidirectional), float(lat.resolution), *packed, left, float(deadline),
+            *lat.table,
+        )  # fmt: skip
+        self._expanded += int(expanded)
+        lat.c.count += int(checked)
+        status = {core.SOLVED: Status.SOLVED, core.NO_PATH: Status.NO_PATH}
+        return status.get(int(code), Status.BUDGET_EXHAUSTED), path if code == core.SOLVED else None
 
     def plan(self, problem: PlanProblem) -> PlanResult:
         t0 = time.perf_counter()
@@ -292,12 +275,23 @@ class LatticeAStar:
         def out_of_budget() -> bool:
             return self._expanded >= max_exp or time.perf_counter() - t0 >= max_s
 
-        status, path = self._search(lat, problem, out_of_budget)
+        packed = packed_models(problem.checker) if self.compiled else None
+        if packed is not None and lat.fits_int64():
+
+            def run() -> tuple[Status, np.ndarray | None]:
+                return self._search_compiled(lat, packed, max_exp - self._expanded, t0 + max_s)
+
+        else:
+
+            def run() -> tuple[Status, np.ndarray | None]:
+                return self._search(lat, problem, out_of_budget)
+
+        status, path = run()
         res = problem.resolution
         if status is Status.SOLVED and res < lat.resolution:
             if invalid_segments(checker, path, res).any():
                 lat.resolution = res  # search again, checking densely from the start
-                status, path = self._search(lat, problem, out_of_budget)
+                status, path = run()
         secs = time.perf_counter() - t0
         stats = PlanStats(self._expanded, checker.count, {"search": secs})
         if status is Status.SOLVED:
@@ -341,7 +335,7 @@ class LatticeAStar:
     def _shoot(lat: _Lattice, side: _Side, u: int, other: _Side, best: float):
         """Valid shots from u to the `shots` nearest closed nodes of the other side."""
         qu, radius = side.closed_q[u], lat.opts.goal_radius or lat.step * math.sqrt(lat.c.dof)
-        near, d = _nearest(other.closed_q, len(other), qu, radius, best - side.g[u],
+        near, d = core.nearest(other.closed_q, len(other), qu, radius, best - side.g[u],
                            lat.opts.shots)  # fmt: skip
         if len(near) == 0:
             return []

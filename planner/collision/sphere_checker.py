@@ -26,6 +26,7 @@ from picksim.planner.collision.sphere_robot import (
     sphere_robot_from_robot,
     sphere_robot_from_urdf,
 )
+from picksim.planner.collision.validity import AllOf
 from picksim.robots.robot import Robot
 from picksim.scenes.model import Primitive
 
@@ -155,3 +156,27 @@ class SphereChecker:
         out = np.empty(len(ra), dtype=bool)
         self.n_checked += edges(ra, rb, float(resolution), self._floats, self._ints, out)
         return out
+
+
+def packed_models(checker: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """What compiled code needs to check configurations as `checker` does, when it is a
+    `SphereChecker` or an `AllOf` of them (nested): every model's two packed arrays,
+    concatenated, with the offsets where each model starts (floats, ints, float offsets, int
+    offsets). None when some part is another kind of checker or the joint counts differ."""
+    leaves: list[SphereChecker] = []
+    todo = [checker]
+    while todo:
+        c = todo.pop(0)
+        if isinstance(c, SphereChecker):
+            leaves.append(c)
+        elif isinstance(c, AllOf):
+            todo[:0] = list(c.checkers)
+        else:
+            return None
+    if any(c.dof != leaves[0].dof for c in leaves):
+        return None
+    floats = [c._floats for c in leaves]
+    ints = [c._ints for c in leaves]
+    foffs = np.cumsum([0, *map(len, floats)]).astype(np.int64)
+    ioffs = np.cumsum([0, *map(len, ints)]).astype(np.int64)
+    return np.concatenate(floats), np.concatenate(ints), foffs, ioffs
