@@ -11,6 +11,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test,ray,baselines]'
+	$(BIN)/picksim warm
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -74,19 +74,25 @@ def run_episode(
     fruits: int | None = None,
     sway_m: float = 0.0,
     recording: str | Path | None = None,
+    order: str | None = None,
 ) -> EpisodeResult:
     """Run one picking episode in MuJoCo: every ripe fruit (or the first `fruits` by name) is
     tried; the same arguments give the same metrics. `scene` is a Scene, a generator name or
-    a scene .json path; `planner_options` go to the arm planner (e.g. {"step": 0.2}).
+    a scene .json path; `planner_options` go to the arm planner (e.g. {"step": 0.2});
+    `order` is the visiting order (planner.pick.order: "nearest", "two-opt", "de", "exact";
+    default two-opt).
     Bad input (unknown planner or option, a start pose in collision, a bad scene) raises
     picksim.sim.errors.InputError, SceneError or ValueError, with a one-line message."""
+    from picksim.planner.pick.order import DEFAULT_ORDER
     from picksim.sim.evaluation.episode_job import check_episode_args, run_pick
 
-    check_episode_args(planner, fruits, sway_m)
+    order = order or DEFAULT_ORDER
+    check_episode_args(planner, fruits, sway_m, order)
     path = None if recording is None else Path(recording)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-    metrics = run_pick(scene, seed, planner, fruits, sway_m, path, planner_options=planner_options)
+    metrics = run_pick(scene, seed, planner, fruits, sway_m, path,
+                       planner_options=planner_options, order=order)  # fmt: skip
     return EpisodeResult(metrics, path)
 
 

@@ -5,7 +5,8 @@ The planners return piecewise-linear paths whose segments were collision-checked
 spline within a few milliradians of the checked segments, and corners slow it down). When a
 checker is given, the timed trajectory is sampled densely and re-checked; if the spline leaves
 free space, the path is timed instead as rest-to-rest trapezoids along the exact segments, which
-is slower but follows the checked path exactly.
+is slower but follows the checked path exactly. Before that, the spline is tried once more with
+knots 4x closer.
 """
 
 from __future__ import annotations
@@ -19,8 +20,11 @@ import toppra.constraint as ta_constraint
 
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
 
-KNOT_SPACING = 0.05
-"""Max-norm distance between spline knots (rad or m)."""
+KNOT_SPACINGS = (0.05, 0.0125)
+"""Max-norm distances between spline knots (rad or m), tried in turn: where the spline through
+the first leaves free space, knots 4x closer keep it within a quarter of the deviation (orchard
+seed 902: a drop with the fruit in the cup, 8.1 s as rest-to-rest segments, was the only motion
+of the episode that needed them)."""
 TOPPRA_MARGIN = 0.9
 """TOPP-RA enforces limits at grid points only; between them the sampled acceleration can exceed
 the limit by several percent, so it is given 90% of each limit."""
@@ -140,13 +144,14 @@ def time_parametrize(
     if len(wp) == 1:
         zeros = np.zeros_like(wp)
         return Trajectory(np.zeros(1), wp.copy(), zeros, "hold")
-    try:
-        traj = _toppra(_densify(wp, KNOT_SPACING), TOPPRA_MARGIN * vmax, TOPPRA_MARGIN * amax, dt)
-    except (RuntimeError, ValueError):
-        return _segments(wp, vmax, amax, dt)
-    if checker is not None and not _trajectory_valid(traj, checker, resolution):
-        return _segments(wp, vmax, amax, dt)
-    return traj
+    for spacing in KNOT_SPACINGS:
+        try:
+            traj = _toppra(_densify(wp, spacing), TOPPRA_MARGIN * vmax, TOPPRA_MARGIN * amax, dt)
+        except (RuntimeError, ValueError):
+            continue
+        if checker is None or _trajectory_valid(traj, checker, resolution):
+            return traj
+    return _segments(wp, vmax, amax, dt)
 
 
 def _trajectory_valid(traj: Trajectory, checker: ValidityChecker, resolution: float) -> bool:

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from picksim.planner.pick.stance import (
     StanceFailure,
     check_candidate,
     find_stance,
+    find_stay_stance,
     pregrasp_and_contact,
 )
 from picksim.planner.registry import make_planner
@@ -107,6 +108,16 @@ class StageTimer:
 
     def add(self, stage: str, dt: float) -> None:
         self.seconds[stage] = self.seconds.get(stage, 0.0) + dt
+
+
+class StanceTests(NamedTuple):
+    """What a stance for one fruit must pass (`check_candidate`'s arguments), the robot at the
+    configuration it starts from."""
+
+    checker: WholeBodyChecker
+    drive: Callable[[np.ndarray], str]
+    arm: Callable[[np.ndarray], str]
+    line: Callable[[np.ndarray], str]
 
 
 class PickPlanner:
@@ -200,7 +211,10 @@ class PickPlanner:
         """The six arm joints with the base held at q's: arm spheres against the world and
         against the chassis and bin as the exact boxes they are, placed at the base pose.
         A `payload` (the fruit in the cup) moves with the tool and must stay clear too: the
-        fruit drags the wrist along if it catches a branch."""
+        fruit drags the wrist along if it catches a branch. The long links' hull pads
+        (`hull_pad_checker`) hold against the chassis and bin too: orchard seed 7037 ran the
+        upper arm's hull 0.5 mm into the bin's front wall with only CHASSIS_MARGIN_M between
+        its spheres and the wall."""
         base = tuple(float(x) for x in np.asarray(q)[self.robot.base_slice])
         key = ("arm", base, self._world_key(hanging, target), tuple(extra), payload)
         arm = np.arange(self.robot.nq)[self.robot.arm_slice]
@@ -215,7 +229,13 @@ class PickPlanner:
                 ),
                 pedestal_checker(self.robot, spheres, full),
                 self_pad_checker(self.robot, spheres, full),
-                hull_pad_checker(self.robot, spheres, self._obstacles(hanging, target), arm, full),
+                hull_pad_checker(
+                    self.robot,
+                    spheres,
+                    [*self._obstacles(hanging, target), *chassis_primitives(full)],
+                    arm,
+                    full,
+                ),
             )
 
         return self._cached(key, build)
@@ -224,6 +244,11 @@ class PickPlanner:
         """The arm at q clear of the chassis, pedestal and bin (and of itself): `arm_checker`'s test
         against the robot's own boxes, made in the base frame with one checker built once
         (building a checker per base pose cost 10-20 ms, most of the stance search's time)."""
+        arm_q = np.asarray(q)[self.robot.arm_slice][None]
+        return bool(self._chassis_checker().valid(arm_q)[0])
+
+    def _chassis_checker(self) -> AllOf:
+        """`chassis_clear`'s checker (arm joints only, the robot's boxes in the base frame)."""
         if self._chassis is None:
             arm = np.arange(self.robot.nq)[self.robot.arm_slice]
             origin = np.zeros(self.robot.nq)
@@ -233,8 +258,11 @@ class PickPlanner:
                 ),
                 pedestal_checker(self.robot, self._arm_spheres, origin),
                 self_pad_checker(self.robot, self._arm_spheres, origin),
+                hull_pad_checker(
+                    self.robot, self._arm_spheres, chassis_primitives(origin), arm, origin
+                ),
             )
-        return bool(self._chassis.valid(np.asarray(q)[self.robot.arm_slice][None])[0])
+        return self._chassis
 
     def _spheres_with(self, payload: Payload | None) -> dict:
         """The arm's spheres, plus the payload on the tool. The obstacles are inflated by
@@ -252,12 +280,9 @@ class PickPlanner:
         )
         return out
 
-    def stance(
-        self, fruit: Fruit, q: np.ndarray, hanging: list[Fruit], rng: np.random.Generator
-    ) -> Stance | StanceFailure:
-        t0 = time.perf_counter()
-        checker = self.whole_body_checker(hanging, fruit)
-        travel = self.base.distance_field(q[:2])
+    def _stance_tests(self, fruit: Fruit, q: np.ndarray, hanging: list[Fruit]) -> StanceTests:
+        """The whole-body checker (target excluded) and the drive, arm and approach-line tests
+        every stance for `fruit` must pass, the robot at q."""
         drive_checker = self.whole_body_checker(hanging, None)
 
         def drive_check(stance_q: np.ndarray) -> str:
@@ -276,21 +301,90 @@ class PickPlanner:
                 return "arm touches the target fruit"
             return ""
 
+        def line_check(line: np.ndarray) -> str:
+            # the episode checks the approach against the robot's own boxes too (the arm
+            # checker); an arm reaching back past its bin (a stance where the base stays)
+            # found lines that the whole-body test passed and that check failed
+            arm = line[:, self.robot.arm_slice]
+            ok = self._chassis_checker().edges_valid(arm[:-1], arm[1:], DEFAULT_EDGE_RESOLUTION_RAD)
+            return "" if np.all(ok) else "touches the base or its bin"
+
+        return StanceTests(self.whole_body_checker(hanging, fruit), drive_check, arm_check,
+                           line_check)  # fmt: skip
+
+    def _find(self, fruit: Fruit, q: np.ndarray, tests: StanceTests, rng: np.random.Generator,
+              drive_check=None, max_candidates: int = 40) -> Stance | StanceFailure:  # fmt: skip
+        return find_stance(
+            self.ik, np.array(fruit.pos), fruit.radius, q, tests.checker, self.base.base_ok, rng,
+            self.base.distance_field(q[:2]), drive_check, tests.arm, max_candidates, tests.line,
+        )  # fmt: skip
+
+    def _stay(self, fruit: Fruit, q: np.ndarray, tests: StanceTests, rng: np.random.Generator,
+              drive_check=None) -> Stance | StanceFailure:  # fmt: skip
+        return find_stay_stance(
+            self.ik, np.array(fruit.pos), fruit.radius, q, tests.checker, self.base.base_ok, rng,
+            drive_check, tests.arm, tests.line,
+        )  # fmt: skip
+
+    def stay_stance(
+        self,
+        fruit: Fruit,
+        q: np.ndarray,
+        hanging: list[Fruit],
+        rng: np.random.Generator,
+        drive: bool = True,
+    ) -> Stance | StanceFailure:
+        """A stance with the base at q's pose (`find_stay_stance`); `drive=False` skips the
+        drive test (the base plan and the arm's path from home: the visit plan's cheap
+        question "could fruit share this stance?")."""
+        tests = self._stance_tests(fruit, q, hanging)
+        return self._stay(fruit, q, tests, rng, tests.drive if drive else None)
+
+    def plan_stance(self, fruit: Fruit, q: np.ndarray, hanging: list[Fruit],
+                    rng: np.random.Generator, partner: Fruit | None = None,
+                    max_candidates: int = 40) -> Stance | StanceFailure:  # fmt: skip
+        """A stance for the visit plan: every test but the drive (the base plan and the arm's
+        path from home are checked when its fruit comes up, from where the robot is then);
+        with a `partner`, only a stance from which the arm reaches the partner as well."""
+        arm = self.robot.arm_slice
+
+        def shares(stance_q: np.ndarray) -> str:
+            if partner is None:
+                return ""
+            base_q = np.asarray(stance_q, dtype=float).copy()
+            base_q[arm] = self.home
+            found = self.stay_stance(partner, base_q, hanging, rng, drive=False)
+            return "" if isinstance(found, Stance) else f"{partner.name} out of the arm's reach"
+
+        tests = self._stance_tests(fruit, q, hanging)
+        return self._find(fruit, q, tests, rng, shares, max_candidates)
+
+    def stance(
+        self,
+        fruit: Fruit,
+        q: np.ndarray,
+        hanging: list[Fruit],
+        rng: np.random.Generator,
+        planned: Stance | None = None,
+    ) -> Stance | StanceFailure:
+        """Where to stand to pick `fruit`, the robot at q: the base where it is, if the arm
+        reaches the fruit from there; else `planned` (the visit plan's), if it still passes
+        every test; else the search (`find_stance`, then the wide search)."""
+        t0 = time.perf_counter()
+        tests = self._stance_tests(fruit, q, hanging)
         self._base_plans = {}
-        out = find_stance(
-            self.ik,
-            np.array(fruit.pos),
-            fruit.radius,
-            q,
-            checker,
-            self.base.base_ok,
-            rng,
-            travel,
-            drive_check,
-            arm_check,
-        )
+        out = self._stay(fruit, q, tests, rng, tests.drive)
+        if not isinstance(out, Stance) and planned is not None:
+            line, _ = check_candidate(
+                self.ik, planned.q_pregrasp, planned.contact_point, planned.axis, tests.checker,
+                self.base.base_ok, tests.drive, tests.arm, tests.line,
+            )  # fmt: skip
+            if line is not None:
+                out = dataclasses.replace(planned, approach=line)
+        if not isinstance(out, Stance):
+            out = self._find(fruit, q, tests, rng, tests.drive)
         if isinstance(out, StanceFailure) and WIDE_IK_SOLVES > 0:
-            out = self._wide_stance(fruit, q, hanging, out, checker, drive_check, arm_check)
+            out = self._wide_stance(fruit, q, hanging, out, tests)
         self.timer.add("stance", time.perf_counter() - t0)
         return out
 
@@ -307,7 +401,7 @@ class PickPlanner:
             return ""
         return f"no arm path from home to the pre-grasp ({plan.status.value})"
 
-    def _wide_stance(self, fruit, q, hanging, failure, checker, drive_check, arm_check):
+    def _wide_stance(self, fruit, q, hanging, failure, tests: StanceTests):
         """When the usual candidates all fail: the reachability oracle's search (approach axes
         over the whole sphere, base seeds on rings, more arm seeds; batched IK and exact
         pruning) with the hanging fruit as obstacles, from where the robot is, on a budget
@@ -322,8 +416,8 @@ class PickPlanner:
         pos = np.asarray(fruit.pos, dtype=float)
         _, contact = pregrasp_and_contact(pos, fruit.radius, found.axis)
         line, why = check_candidate(
-            self.ik, found.q, contact, found.axis, checker, self.base.base_ok, drive_check,
-            arm_check,
+            self.ik, found.q, contact, found.axis, tests.checker, self.base.base_ok, tests.drive,
+            tests.arm, tests.line,
         )  # fmt: skip
         if line is None:  # the oracle's tests, plus the arm path from home (`drive_check`)
             return StanceFailure(f"wide search: {why}", tried, failure.ik_failures)

@@ -96,8 +96,9 @@ def hull_pad_checker(
     q: np.ndarray | None,
 ) -> SphereChecker:
     """The long links whose convex hulls bulge up to 30 mm past their spheres, between the
-    motors, where the mesh is concave: their spheres grown by HULL_PAD_M against the world's
-    obstacles (grown by the obstacle margin already)."""
+    motors, where the mesh is concave: their spheres grown by HULL_PAD_M against `world`
+    (the scene's obstacles, grown by the obstacle margin already, and the robot's own chassis
+    and bin, grown by CHASSIS_MARGIN_M)."""
     links = {k: (c, r + HULL_PAD_M) for k, (c, r) in spheres.items() if k in HULL_PADDED_LINKS}
     return _links_checker(robot, links, active, q, world)
 

@@ -88,6 +88,69 @@ def stance_candidates(fruit_pos: np.ndarray, base_xy: np.ndarray, travel: Travel
     return out
 
 
+STAY_BEARING_OFFSETS = np.radians([0.0, 30.0, -30.0])
+STAY_DISTANCE_M = (0.35, 1.1)
+"""A fruit whose horizontal distance from the base is in this range is first tried from where
+the base stands (the fast search seeds bases 0.65-1.0 m off)."""
+
+
+def find_stay_stance(
+    solver: IKSolver,
+    fruit_pos: np.ndarray,
+    fruit_radius: float,
+    base_q: np.ndarray,
+    checker: ValidityChecker,
+    base_ok: Callable[[np.ndarray], bool],
+    rng: np.random.Generator,
+    drive_check: Callable[[np.ndarray], str] | None = None,
+    arm_check: Callable[[np.ndarray], str] | None = None,
+    line_check: Callable[[np.ndarray], str] | None = None,
+) -> Stance | StanceFailure:
+    """A stance with the base where it is (no drive): arm-only IK for approach axes around
+    the bearing from the base to the fruit, judged by the same tests as every stance
+    (`check_candidate`). Fruit that one base pose reaches are so picked from it, one after
+    the other, and the base drives only when none of the rest is in reach."""
+    robot = solver.robot
+    fruit_pos, base_q = np.asarray(fruit_pos, dtype=float), np.asarray(base_q, dtype=float)
+    d = fruit_pos[:2] - base_q[:2]
+    if not STAY_DISTANCE_M[0] <= float(np.hypot(*d)) <= STAY_DISTANCE_M[1]:
+        return StanceFailure("out of reach of the base where it stands", 0, 0)
+    bearing0 = float(np.arctan2(d[1], d[0]))
+    reason, tried, ik_failures = "no candidate", 0, 0
+    for off in STAY_BEARING_OFFSETS:
+        for tilt in TILTS:
+            tried += 1
+            axis = _axis(bearing0 + off, tilt)
+            pre, contact = pregrasp_and_contact(fruit_pos, fruit_radius, axis)
+            for arm_seed in ARM_SEEDS:
+                seed = base_q.copy()
+                seed[robot.arm_slice] = arm_seed
+                seed[robot.arm_slice.start] += bearing0 - base_q[2]  # shoulder toward the fruit
+                res = solver.solve(IKTarget(pre, axis=axis), seed, mode="arm", rng=rng,
+                                   n_seeds=1)  # fmt: skip
+                if not res.ok:
+                    ik_failures += 1
+                    reason = f"no IK solution for the pre-grasp ({res.reason})"
+                    continue
+                line, why = check_candidate(
+                    solver,
+                    res.q,
+                    contact,
+                    axis,
+                    checker,
+                    base_ok,
+                    drive_check,
+                    arm_check,
+                    line_check,
+                )
+                if line is None:
+                    reason = why
+                    continue
+                arm_motion = float(np.linalg.norm(res.q[robot.arm_slice] - HOME_ARM_Q))
+                return Stance(res.q, line, axis, contact, ARM_WEIGHT * arm_motion, tried)
+    return StanceFailure(reason, tried, ik_failures)
+
+
 def pregrasp_and_contact(
     fruit_pos: np.ndarray, fruit_radius: float, axis: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -107,11 +170,13 @@ def check_candidate(
     base_ok: Callable[[np.ndarray], bool],
     drive_check: Callable[[np.ndarray], str] | None = None,
     arm_check: Callable[[np.ndarray], str] | None = None,
+    line_check: Callable[[np.ndarray], str] | None = None,
 ) -> tuple[np.ndarray | None, str]:
     """Every test a stance must pass, for the whole-body pre-grasp q (an IK solution): the base
     on the floor; q and q with the arm folded collision-free; the arm clear of the chassis and
     bin (`arm_check`); a straight approach line from q's TCP to `contact` along `axis`, valid at
-    DEFAULT_EDGE_RESOLUTION_RAD; the base able to drive there (`drive_check`).
+    DEFAULT_EDGE_RESOLUTION_RAD, and clear of what `line_check` tests (the arm against the
+    robot's own chassis and bin); the base able to drive there (`drive_check`).
 
     Returns (approach line (K, nq), "") or (None, why). `find_stance` and the reachability
     oracle (`planner.pick.reach_oracle`) both judge candidates with it."""
@@ -123,6 +188,9 @@ def check_candidate(
         return None, f"approach line: {why}"
     if not np.all(checker.edges_valid(line[:-1], line[1:], DEFAULT_EDGE_RESOLUTION_RAD)):
         return None, "approach line in collision"
+    why = line_check(line) if line_check is not None else ""
+    if why:
+        return None, f"approach line: {why}"
     why = drive_check(q) if drive_check is not None else ""
     if why:
         return None, f"base cannot get there: {why}"
@@ -170,6 +238,7 @@ def find_stance(
     drive_check: Callable[[np.ndarray], str] | None = None,
     arm_check: Callable[[np.ndarray], str] | None = None,
     max_candidates: int = 40,
+    line_check: Callable[[np.ndarray], str] | None = None,
 ) -> Stance | StanceFailure:
     """The cheapest valid stance for a fruit, or why none was found.
 
@@ -201,7 +270,7 @@ def find_stance(
                 continue
             q = res.q
             line, why = check_candidate(
-                solver, q, contact, axis, checker, base_ok, drive_check, arm_check
+                solver, q, contact, axis, checker, base_ok, drive_check, arm_check, line_check
             )
             if line is None:
                 reason = why

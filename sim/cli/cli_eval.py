@@ -16,7 +16,9 @@ import sys
 import time
 from pathlib import Path
 
+from picksim.planner.pick.order import DEFAULT_ORDER
 from picksim.sim import provenance
+from picksim.sim.cli.cli_run import add_order_argument
 from picksim.sim.errors import InputError
 from picksim.sim.evaluation.episode_job import RECORD_MODES, EpisodeSpec, check_episode_args
 from picksim.sim.evaluation.eval_backends import BACKENDS, open_backend, run_specs
@@ -52,6 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also run the reachability oracle on each episode's fruit (slow; see picksim reach)",
     )
+    add_order_argument(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.set_defaults(func=run)
@@ -81,6 +84,7 @@ def _specs(args: argparse.Namespace, seeds: range, out: Path) -> list[EpisodeSpe
             recordings_dir=str(out / "recordings"),
             log_rate_hz=args.log_rate,
             oracle=getattr(args, "oracle", False),
+            order=getattr(args, "order", DEFAULT_ORDER),
         )
         for scene, planner, sway, seed in itertools.product(
             args.scene, args.planner, args.sway, seeds

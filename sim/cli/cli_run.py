@@ -10,6 +10,7 @@ import math
 import time
 from pathlib import Path
 
+from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
 from picksim.robots.robot import load_robot
 from picksim.sim import provenance
 from picksim.sim.episode.hold_episode import run_hold
@@ -22,6 +23,14 @@ from picksim.sim.scene_source import DEFAULT_SCENE, DEFAULT_SEED, resolve_scene
 from picksim.sim.world import build_world
 
 DEFAULT_PLANNER = "de-astar"
+
+
+def add_order_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--order", choices=[NEAREST, *(o for o in ORDERS if o != NEAREST)],
+        default=DEFAULT_ORDER,
+        help=f"visiting order of the fruit (default {DEFAULT_ORDER}; nearest: the greedy baseline)",
+    )  # fmt: skip
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -38,6 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fruits", type=int, default=None, help="pick at most K fruit")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help="arm planner name")
     p.add_argument("--sway", type=float, default=0.0, help="fruit sway amplitude (m)")
+    add_order_argument(p)
     p.set_defaults(func=run)
     p = sub.add_parser("hold", help="compile a scene with the robot and hold the start pose")
     _common(p)
@@ -59,8 +69,9 @@ def run(args: argparse.Namespace) -> int:
     with staged_outputs(args.out) as stage:
         rrd = None if args.no_record else stage / "episode.rrd"
         metrics = run_pick(
-            scene, args.seed, args.planner, args.fruits, args.sway, rrd, args.log_rate
-        )
+            scene, args.seed, args.planner, args.fruits, args.sway, rrd, args.log_rate,
+            order=args.order,
+        )  # fmt: skip
         write_json(stage / "metrics.json", metrics)
     print_summary(metrics, args.out)
     return 0

@@ -32,11 +32,13 @@ def build_parser() -> argparse.ArgumentParser:
         cli_reach,
         cli_run,
         cli_scenes,
+        cli_warm,
     )
 
     parser = _OneLineParser(prog="picksim", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
-    for module in (cli_scenes, cli_run, cli_reach, cli_eval, cli_grid_bench, cli_mbm_bench):
+    modules = (cli_scenes, cli_run, cli_reach, cli_eval, cli_grid_bench, cli_mbm_bench, cli_warm)
+    for module in modules:
         module.register(sub)
     return parser
 

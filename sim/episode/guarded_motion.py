@@ -26,14 +26,18 @@ from picksim.sim.episode.fruit_outcome import FruitOutcome
 from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.world import World
 
-FREE_SPEED_SCALE = 0.6
-"""Free arm motions run at this fraction of the joint limits."""
+FREE_SPEED_SCALE = 1.0
+"""Free arm motions are timed (TOPP-RA) at this fraction of the joint limits (TOPP-RA keeps its
+own 10% margin: `timing.TOPPRA_MARGIN`). Was 0.6: orchard seed 7001 at 1.0 ran its arm motions
+25% faster (arm-only cycle 10.9 -> 8.8 s), with 12 mrad of largest tracking error (tube: 50)."""
 PAYLOAD_SNUG_M = PAYLOAD_MARGIN_M - 0.002
 """How much of the held fruit's margin a motion gives up when it starts inside it (and only
 then): the fruit keeps 2 mm from the real obstacles instead of PAYLOAD_MARGIN_M. Shelf seeds
 7000-7049: in 9 of 648 picks the drop started with the held fruit inside its margin in the
 planning model (seed 7012: 0.4 mm inside, of the board under it; seed 7016: 5.6 mm), and there
 was no start to plan from."""
+ALREADY_THERE = 1e-3
+"""(m, rad): a base goal this close to the base needs no drive (stances hold a centimetre)."""
 BACK_OUT_SPEED_RAD_S = 0.5
 """Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
 TRACKING_TUBE_RAD = 0.05
@@ -70,6 +74,7 @@ class GuardedMotion:
         first: retraced newest-first, they lead home through configurations that were free."""
         self.contact_stops = 0
         self.escapes = 0
+        self.base_drives = 0  # drives executed (not the stances where the base stayed)
         self.tracking_error_max = 0.0
 
     def guard(self, extra=None):
@@ -203,6 +208,8 @@ class GuardedMotion:
 
     def drive(self, base_goal: np.ndarray, outcome: FruitOutcome) -> str:
         q = self.exec.q()
+        if np.max(np.abs(np.asarray(base_goal)[:3] - q[:3])) < ALREADY_THERE:
+            return ""  # a stance where the base stands (`find_stay_stance`)
         plan = self.planner.base_path(q, base_goal, self.others())
         if self.recorder is not None:
             self.recorder.scalar(
@@ -228,6 +235,7 @@ class GuardedMotion:
         if self.recorder is not None:
             pts = np.column_stack([plan.waypoints[:, :2], np.full(len(plan.waypoints), 0.05)])
             self.recorder.planned_path(float(self.data.time), "base", pts)
+        self.base_drives += 1
         res = self.run(traj, np.arange(3), stop=self.guard())
         if res.stopped_by:
             self.contact_stops += 1

@@ -15,8 +15,10 @@ from typing import Any
 import numpy as np
 
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
 from picksim.planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
+from picksim.planner.pick.visit_plan import VisitPlan, plan_visits
 from picksim.scenes.model import Fruit
 from picksim.sim.episode.approach import (
     APPROACH_SPEED_MPS,
@@ -58,8 +60,13 @@ class PickEpisode:
         max_fruits: int | None = None,
         sway_m: float = 0.0,
         planner_options: Mapping[str, Any] | None = None,
+        order: str = DEFAULT_ORDER,
     ) -> None:
+        if order not in (NEAREST, *ORDERS):
+            raise ValueError(f"unknown order {order!r} (known: {', '.join(ORDERS)})")
         self.world = world
+        self.order = order
+        self.visit_plan: VisitPlan | None = None
         self.robot = world.robot
         self.seed = seed
         self.rng = np.random.default_rng(seed)
@@ -74,6 +81,8 @@ class PickEpisode:
             self.exec.hooks.append(self.sway.update)
         self.planner = PickPlanner(self.robot, world.scene, planner, seed, planner_options)
         self.in_bin: set[str] = set()
+        self._remaining: list[Fruit] = []  # the fruit not tried yet (`_next_from_here`)
+        self._pending: tuple[str, Stance] | None = None  # the next fruit's shared stance
         self.held: str | None = None
         self.outcomes: list[FruitOutcome] = []
         self.ik_failures = 0
@@ -216,7 +225,12 @@ class PickEpisode:
         fruit_geom = self.world.model.geom(f"fruit/{fruit.name}").id
         self.contacts.allow(set())
         out.stage = "stance"
-        stance = self.planner.stance(fruit, self.exec.q(), self.others(), self.rng)
+        pending, self._pending = self._pending, None
+        if pending is not None and pending[0] == fruit.name:
+            stance = pending[1]  # found before the arm left the drop (`_next_from_here`)
+        else:
+            planned = self.visit_plan.stances.get(fruit.name) if self.visit_plan else None
+            stance = self.planner.stance(fruit, self.exec.q(), self.others(), self.rng, planned)
         if isinstance(stance, StanceFailure):
             self.ik_failures += stance.ik_failures
             out.reason = f"unreachable: {stance.reason} ({stance.candidates_tried} stances tried)"
@@ -227,12 +241,7 @@ class PickEpisode:
         self._event(f"{fruit.name}: stance at base {np.round(stance.q_pregrasp[:3], 2).tolist()}")
         stages = (
             ("base", lambda: self.motion.drive(stance.q_pregrasp[:3], out)),
-            (
-                "pregrasp",
-                lambda: self.motion.move_arm(
-                    stance.q_pregrasp[self.robot.arm_slice], out, None, "pregrasp"
-                ),
-            ),
+            ("pregrasp", lambda: self._to_pregrasp(stance, out)),
         )
         for name, stage in stages:
             out.stage = name
@@ -302,9 +311,13 @@ class PickEpisode:
             self._event(f"{fruit.name}: released at {np.round(self.data.xpos[body], 3).tolist()}")
         self.contacts.allow(set())
         out.stage = "home"
-        reason = self.motion.move_arm(self.planner.home, out, None, "home")
-        if not reason:
-            self.motion.arm_history.clear()
+        reason = ""
+        if inside and self._next_from_here(fruit):
+            self._event(f"{fruit.name}: the next fruit is picked from here: not going home")
+        else:
+            reason = self.motion.move_arm(self.planner.home, out, None, "home")
+            if not reason:
+                self.motion.arm_history.clear()
         tally = self.contacts.new_attempt()
         out.contacts, out.max_penetration_m = tally.steps_in_contact, tally.max_penetration_m
         out.touched = sorted(tally.touched)
@@ -430,13 +443,47 @@ class PickEpisode:
 
     # -- the episode ---------------------------------------------------------------------
     def next_fruit(self, remaining: list[Fruit]) -> Fruit:
-        """Nearest-first (the documented baseline): closest in the plane to the base."""
+        """The visit plan's next fruit; without one (order "nearest", the documented
+        baseline), the fruit closest in the plane to the base."""
+        if self.visit_plan is not None:
+            return next(f for f in self.visit_plan.fruit if f in remaining)
         xy = self.exec.q()[:2]
         return min(remaining, key=lambda f: float(np.hypot(f.pos[0] - xy[0], f.pos[1] - xy[1])))
 
+    def _to_pregrasp(self, stance: Stance, out: FruitOutcome) -> str:
+        """The arm to the stance's pre-grasp; from the last drop, if the arm is still there
+        (a shared stance), else from home. A drop with no path there goes home first (the
+        stance's tests guarantee a path from home)."""
+        goal = stance.q_pregrasp[self.robot.arm_slice]
+        reason = self.motion.move_arm(goal, out, None, "pregrasp")
+        if reason and "planning failed" in reason and not self._at_home():
+            self._event(f"{reason}; going home first", "WARN")
+            reason = self.motion.move_arm(self.planner.home, out, None, "home")
+            if not reason:
+                self.motion.arm_history.clear()
+                reason = self.motion.move_arm(goal, out, None, "pregrasp")
+        return reason
+
+    def _next_from_here(self, fruit: Fruit) -> bool:
+        """Whether the fruit picked next has a stance with the base where it stands (it is
+        then kept for that pick, and the arm goes from the drop straight to its pre-grasp)."""
+        rest = [f for f in self._remaining if f.name != fruit.name]
+        if not rest:
+            return False
+        nxt = self.next_fruit(rest)
+        stance = self.planner.stay_stance(nxt, self.exec.q(), self.others(), self.rng)
+        if not isinstance(stance, Stance):
+            return False
+        self._pending = (nxt.name, stance)
+        return True
+
     def _try(self, fruit: Fruit) -> FruitOutcome:
-        """One pick of `fruit` (arm brought home first), then recovery if it failed."""
-        stuck = self.recover(None) if not self._at_home() else ""
+        """One pick of `fruit` (the arm brought home first, unless it waits at the last drop
+        for this fruit's shared stance), then recovery if it failed."""
+        waiting = self._pending is not None and self._pending[0] == fruit.name
+        if not waiting:
+            self._pending = None
+        stuck = self.recover(None) if not (waiting or self._at_home()) else ""
         if stuck:
             reason = f"not attempted: the arm could not get home ({stuck})"
             return FruitOutcome(fruit.name, not_attempted=True, stage="start", reason=reason)
@@ -457,7 +504,18 @@ class PickEpisode:
             self.recorder.log_static()
             self.recorder.step(self.data)
         self._event(f"episode start: {len(remaining)} fruit to pick")
+        if self.order != NEAREST and remaining:
+            self.visit_plan = plan_visits(
+                self.planner, remaining, self.exec.q(), self.others(), self.order, self.seed
+            )
+            p = self.visit_plan
+            self._event(
+                f"visit plan ({p.method}): {len(p.stances)} of {len(remaining)} fruit share their"
+                f" stance with the next, estimated driving {p.drive_s:.1f} s (nearest-first "
+                f"{p.nearest_drive_s:.1f} s), planned in {p.seconds:.1f} s"
+            )
         retry: list[tuple[Fruit, FruitOutcome, int]] = []
+        self._remaining = remaining
         while remaining:
             fruit = self.next_fruit(remaining)
             remaining.remove(fruit)

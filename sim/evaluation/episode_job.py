@@ -19,6 +19,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
 from picksim.planner.pick.reach_oracle import DEFAULT_MAX_IK_SOLVES, ReachOracle, ripe_fruit
 from picksim.planner.registry import PLANNERS
 from picksim.robots.robot import Robot, load_robot
@@ -38,8 +39,13 @@ RECORD_MODES = ("none", "failures", "all")
 MAX_SWAY_M = 0.2
 
 
-def check_episode_args(planner: str, fruits: int | None, sway_m: float) -> None:
-    """Raise InputError (one line) for an unknown planner, a fruit cap < 1 or a bad sway."""
+def check_episode_args(
+    planner: str, fruits: int | None, sway_m: float, order: str = DEFAULT_ORDER
+) -> None:
+    """Raise InputError (one line) for an unknown planner or order, a fruit cap < 1 or a bad
+    sway."""
+    if order != NEAREST and order not in ORDERS:
+        raise InputError(f"unknown order {order!r} (known: {', '.join(ORDERS)})")
     if fruits is not None and fruits < 1:
         raise InputError(f"--fruits must be >= 1, got {fruits}")
     if planner not in PLANNERS:
@@ -63,6 +69,7 @@ def run_pick(
     rrd_path: Path | None = None,
     log_rate_hz: float = DEFAULT_RATE_HZ,
     planner_options: Mapping[str, Any] | None = None,
+    order: str = DEFAULT_ORDER,
 ) -> dict:
     """Run one episode (recorded to `rrd_path` if given) and return its metrics.json dict.
     `planner_options` go to the arm planner (`make_planner`).
@@ -75,7 +82,7 @@ def run_pick(
     recorder = None
     if rrd_path is not None:
         recorder = EpisodeRecorder(world, Path(rrd_path), rate_hz=log_rate_hz)
-    episode = PickEpisode(world, planner, seed, recorder, fruits, sway_m, planner_options)
+    episode = PickEpisode(world, planner, seed, recorder, fruits, sway_m, planner_options, order)
     try:
         episode.run()
     finally:
@@ -101,12 +108,15 @@ class EpisodeSpec:
     log_rate_hz: float = DEFAULT_RATE_HZ
     oracle: bool = False
     """Also run the reachability oracle on the episode's fruit (`with_oracle`)."""
+    order: str = DEFAULT_ORDER
+    """The visiting order (`planner.pick.order`)."""
 
     @property
     def key(self) -> str:
         """Unique, file-name-safe id of the episode within an evaluation."""
         scene = Path(self.scene).stem if self.scene.endswith(".json") else self.scene
-        return f"{scene}__seed{self.seed}__{self.planner}__sway{self.sway:g}"
+        order = "" if self.order == DEFAULT_ORDER else f"__{self.order}"
+        return f"{scene}__seed{self.seed}__{self.planner}__sway{self.sway:g}{order}"
 
 
 def failed(metrics: dict) -> bool:
@@ -131,8 +141,9 @@ def run_episode(spec: EpisodeSpec) -> dict:
     base = {"spec": asdict(spec), "key": spec.key}
     try:
         metrics = run_pick(
-            spec.scene, spec.seed, spec.planner, spec.fruits, spec.sway, tmp, spec.log_rate_hz
-        )
+            spec.scene, spec.seed, spec.planner, spec.fruits, spec.sway, tmp, spec.log_rate_hz,
+            order=spec.order,
+        )  # fmt: skip
         if spec.oracle:
             metrics = with_oracle(metrics, run_reach(spec.scene, spec.seed, spec.fruits))
     except Exception as exc:  # reported per episode: the evaluation goes on

@@ -6,7 +6,9 @@
                        `fruits_not_attempted`: not known to be unreachable, so they stay in);
 - `success_attempts`   picked / fruit whose pick was attempted (stance found, motion started);
 - `cycle_time_s`       mean over picked fruit of the time from starting that fruit to the arm
-                       back home, `with_base` (driving included) and `arm_only`;
+                       back home (or, where the next fruit shares its stance, to the drop:
+                       the arm then goes straight on), `with_base` (driving included) and
+                       `arm_only`; these add up to the episode's picking time;
 - `picks_per_hour`     picked fruit per hour of simulated time;
 - `path_length_joint_rad` / `path_length_tcp_m`: executed joint-space arm path and TCP path;
 - `robot_obstacle_contacts`: simulation steps in which the robot touched anything but the target
@@ -14,6 +16,9 @@
 - `tracking_error_max_rad`: largest |q - q_des| of any moving joint while following a plan;
 - `contact_stops`      motions stopped at their first unexpected contact (then backed out);
 - `escapes`            executed motions retraced because the arm could not plan its way home;
+- `base_drives`        base drives executed (a fruit picked from the stance of the one before
+                       needs none);
+- `order`              the visiting order (`planner.pick.order`: nearest, two-opt, de, exact);
 - `safety_net_hits`    planner queries ended by the wall-clock safety net instead of their work
                        budget (their outcome, unlike every other, depends on the machine).
 """
@@ -68,6 +73,8 @@ def episode_metrics(episode, sim_time_s: float, wall_time_s: float, tcp_path_m: 
         "replans": int(episode.replans),
         "contact_stops": int(episode.contact_stops),
         "escapes": int(episode.escapes),
+        "base_drives": int(episode.motion.base_drives),
+        "order": episode.order,
         "safety_net_hits": int(episode.planner.safety_net_hits),
         "sim_time_s": float(sim_time_s),
         "wall_time_s": float(wall_time_s),

@@ -33,16 +33,20 @@ def test_duration_is_not_slower_than_rest_to_rest():
 
 
 class _SlabChecker:
-    """Blocked: joint 0 in (0.3, 0.949) and joint 1 in (0.001, 0.9), just inside a path corner."""
+    """Blocked: joint 0 in (0.3, 0.95 - gap) and joint 1 in (gap, 0.9), just inside a path
+    corner at (0.95, 0)."""
 
     dof = 3
     lower = -np.full(3, 10.0)
     upper = np.full(3, 10.0)
 
+    def __init__(self, gap: float) -> None:
+        self.gap = gap
+
     def valid(self, qs):
         qs = np.atleast_2d(qs)
         x, y = qs[:, 0], qs[:, 1]
-        return ~((x > 0.3) & (x < 0.949) & (y > 0.001) & (y < 0.9))
+        return ~((x > 0.3) & (x < 0.95 - self.gap) & (y > self.gap) & (y < 0.9))
 
     def edges_valid(self, a, b, resolution):
         n = int(np.ceil(np.max(np.abs(b - a)) / resolution)) + 1
@@ -54,15 +58,18 @@ class _SlabChecker:
         return np.where(self.valid(qs), 1.0, -1.0)
 
 
-def test_falls_back_to_exact_segments_when_spline_leaves_free_space():
-    # A sharp corner hugging the blocked region: the checked polyline is valid.
+@pytest.mark.parametrize("gap, method", [(1e-3, "toppra"), (2e-4, "segments")])
+def test_where_the_spline_leaves_free_space_denser_knots_then_exact_segments(gap, method):
+    # A sharp corner hugging the blocked region: the checked polyline is valid; the spline
+    # through knots 0.05 apart cuts the corner; knots 4x closer stay out of a slab 1 mm off
+    # the corner but not of one 0.2 mm off, where the exact segments are the answer.
     wp = np.array([[0.0, 0.0, 0.0], [0.95, 0.0, 0.0], [0.95, 1.0, 0.0]])
-    checker = _SlabChecker()
+    checker = _SlabChecker(gap)
     assert checker.edges_valid(wp[:-1], wp[1:], 0.005).all()
     unchecked = time_parametrize(wp, V, A)
     assert not checker.valid(unchecked.positions).all()  # the spline does cut the corner
     traj = time_parametrize(wp, V, A, checker=checker)
-    assert traj.method == "segments"
+    assert traj.method == method
     assert checker.valid(traj.positions).all()
     _check_limits(traj)
 

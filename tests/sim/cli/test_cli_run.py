@@ -116,6 +116,11 @@ def test_malformed_scene_files_exit_2_with_one_line_and_no_outputs(tmp_path, cap
         (["run", "--fruits", "0"], "--fruits"),
         (["run", "--planner", "magic"], "unknown planner"),
         (["run", "--sway", "-0.1"], "--sway"),
+        (["run", "--order", "random"], "invalid choice"),
+        (
+            ["eval", "--scene", "orchard", "--seeds", "0:1", "--order", "x", "--out", "o"],
+            "invalid choice",
+        ),
         (["run", "--scene", "volcano"], "unknown scene"),
         (["run", "--scene", "missing.json"], "not found"),
         (["run", "--bogus"], "unrecognized"),

@@ -1,0 +1,170 @@
+"""The picking path of an episode: a stance for every fruit, which fruit share one, and the
+order that makes the drives between them cheapest (`order`).
+
+1. Every fruit gets a stance from the pick planner's own search (the robot where it starts,
+   every fruit hanging) under every test but the drive (`PickPlanner.plan_stance`; the
+   drive is checked when the fruit comes up).
+2. Fruit j can share fruit i's stance when the arm reaches j with the base where i's stance
+   puts it (`find_stay_stance`, arm-only IK under the same tests). Close neighbours with no
+   common stance get one searched for them together (`PickPlanner.plan_stance(partner=)`).
+3. Fruit are grouped by the stance they are picked from (greedy set cover, `_groups`): one
+   drive per group.
+4. A drive costs the driving distance over the free floor (one Dijkstra per stance) and the
+   turn, each as a rest-to-rest trapezoid within the base's limits; the slower of the two.
+   Arm time is the same in every order and is left out.
+5. The order of the groups minimises the sum over the tour (`order.ORDERS`); inside a group
+   the stance's own fruit goes first.
+
+The episode then visits fruit in this order. Where the plan has the next fruit share a
+stance, the episode stands at that stance (re-checked when its fruit comes up); every other
+stance is searched from where the robot is then (cheaper from there than one planned from
+the start). A fruit that fails is skipped: the rest of the order stands.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from picksim.planner.pick.order import ORDERS, tour_cost
+from picksim.planner.pick.stance import Stance
+from picksim.robots.limits import BASE_ACCELERATION, BASE_VELOCITY
+from picksim.robots.robot import HOME_ARM_Q
+from picksim.scenes.model import Fruit
+
+PARTNER_M = 0.6
+"""Fruit this close (m) with no stance in common get a stance searched for them together."""
+PARTNER_CANDIDATES = 8
+"""How many stance candidates that joint search tries."""
+
+
+@dataclass(frozen=True)
+class VisitPlan:
+    """Fruit in visiting order, grouped by stance; the planned stances of the groups of more
+    than one fruit (by their own fruit's name: the episode stands there; every other stance it
+    searches from where the robot is when the fruit comes up); the estimated drive seconds of
+    the order and of nearest-first over the same costs."""
+
+    fruit: list[Fruit]
+    groups: list[list[str]]
+    """Fruit names by the stance they are picked from, in visiting order (the stance's own
+    fruit first); the fruit with no stance are not in any group."""
+    stances: dict[str, Stance]
+    drive_s: float
+    nearest_drive_s: float
+    method: str
+    seconds: float
+
+
+def trapezoid_s(distance: float, velocity: float, acceleration: float) -> float:
+    """Rest-to-rest time over `distance` within a velocity and an acceleration limit."""
+    distance = abs(distance)
+    if distance * acceleration >= velocity**2:
+        return distance / velocity + velocity / acceleration
+    return 2.0 * float(np.sqrt(distance / acceleration))
+
+
+def drive_seconds(distance_m: float, turn_rad: float) -> float:
+    """The drive's time: translation and turn run together, the slower one counts."""
+    return max(
+        trapezoid_s(distance_m, BASE_VELOCITY[0], BASE_ACCELERATION[0]),
+        trapezoid_s(turn_rad, BASE_VELOCITY[2], BASE_ACCELERATION[2]),
+    )
+
+
+def _turn(a: float, b: float) -> float:
+    return abs(float(np.angle(np.exp(1j * (b - a)))))
+
+
+def plan_visits(planner, fruit: list[Fruit], q: np.ndarray, hanging: list[Fruit],
+                method: str, seed: int) -> VisitPlan:  # fmt: skip
+    """The visiting order of `fruit` for `planner` (a `PickPlanner`) from configuration q
+    (see the module docstring). Fruit with no stance go last, nearest-first among
+    themselves (the episode tries them and records why they fail)."""
+    t0 = time.perf_counter()
+    rng = np.random.default_rng([seed, 2])
+    stances: dict[str, Stance] = {}
+    for f in fruit:
+        found = planner.plan_stance(f, q, hanging, rng)
+        if not isinstance(found, Stance):  # the full search, wide search included
+            found = planner.stance(f, q, hanging, rng)
+        if isinstance(found, Stance):
+            stances[f.name] = found
+    have = [f for f in fruit if f.name in stances]
+    rest = [f for f in fruit if f.name not in stances]
+    n = len(have)
+    share = np.zeros((n, n), dtype=bool)  # share[i, j]: j can be picked from i's stance
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                share[i, j] = _shares(planner, have[j], _folded(planner, stances[have[i].name]),
+                                      hanging, rng)  # fmt: skip
+    for i in range(n):  # close neighbours with no common stance yet: look for one
+        for j in range(n):
+            near = np.linalg.norm(np.subtract(have[i].pos, have[j].pos)) <= PARTNER_M
+            if i >= j or not near or share[i, j] or share[j, i]:
+                continue
+            found = planner.plan_stance(have[i], q, hanging, rng, have[j], PARTNER_CANDIDATES)
+            if isinstance(found, Stance):
+                stances[have[i].name] = found
+                share[i, :] = [k != i and _shares(planner, have[k], _folded(planner, found),
+                                                  hanging, rng) for k in range(n)]  # fmt: skip
+                share[i, j] = True
+    groups = _groups(share)
+    owners = [g[0] for g in groups]
+    poses = np.array([stances[have[i].name].q_pregrasp[:3] for i in owners]).reshape(-1, 3)
+    first = planner.base.distance_field(q[:2])(poses[:, :2])
+    start = np.array([drive_seconds(d, _turn(q[2], p[2])) for d, p in zip(first, poses)])
+    cost = np.zeros((len(groups), len(groups)))
+    for i in range(len(groups)):
+        travel = planner.base.distance_field(poses[i, :2])(poses[:, :2])
+        for j in range(len(groups)):
+            if i != j:
+                cost[i, j] = drive_seconds(travel[j], _turn(poses[i, 2], poses[j, 2]))
+    picked = ORDERS[method](start, cost, seed) if groups else np.zeros(0, np.int64)
+    nearest = ORDERS["nearest"](start, cost) if groups else picked
+    xy = q[:2]
+    rest.sort(key=lambda f: float(np.hypot(f.pos[0] - xy[0], f.pos[1] - xy[1])))
+    shared = {have[g[0]].name: stances[have[g[0]].name] for g in groups if len(g) > 1}
+    return VisitPlan(
+        [have[k] for g in picked for k in groups[g]] + rest,
+        [[have[k].name for k in groups[g]] for g in picked],
+        shared,
+        tour_cost(picked, start, cost),
+        tour_cost(nearest, start, cost),
+        method,
+        time.perf_counter() - t0,
+    )
+
+
+def _groups(share: np.ndarray) -> list[list[int]]:
+    """Fruit grouped by the stance they are picked from: greedily, the stance (of a fruit not
+    yet grouped) that reaches the most fruit not yet grouped, its own fruit first; ties to
+    the lower index. Every fruit in exactly one group."""
+    n = len(share)
+    left = np.ones(n, dtype=bool)
+    reach = share | np.eye(n, dtype=bool)
+    groups = []
+    while left.any():
+        counts = np.where(left, (reach & left).sum(axis=1), -1)
+        owner = int(np.argmax(counts))
+        members = [owner, *(j for j in np.flatnonzero(reach[owner] & left) if j != owner)]
+        groups.append([int(j) for j in members])
+        left[members] = False
+    return groups
+
+
+def _folded(planner, stance: Stance) -> np.ndarray:
+    q = stance.q_pregrasp.copy()
+    q[planner.robot.arm_slice] = HOME_ARM_Q
+    return q
+
+
+def _shares(planner, fruit: Fruit, base_q: np.ndarray, hanging: list[Fruit],
+            rng: np.random.Generator) -> bool:  # fmt: skip
+    """The arm reaches `fruit` with the base at base_q's pose, under every stance test but
+    the drive (the base is there already; the episode checks the arm's path when it gets
+    there)."""
+    return isinstance(planner.stay_stance(fruit, base_q, hanging, rng, drive=False), Stance)

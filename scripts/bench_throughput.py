@@ -1,0 +1,128 @@
+"""Picking throughput: nearest-first against the optimised visiting orders, paired on the same
+orchard seeds, with the raw physics time measured in the same run.
+
+Per order: episodes, picked/reachable, episodes with robot contacts, simulated episode time
+(mean and worst), cycle time per picked fruit with base and arm only (mean and worst
+episode), picks per hour (mean and worst), base drives per picked fruit, wall time over the
+raw `mj_step` time of the same simulated duration (mean and worst; recording on with
+--record). Then, per order against nearest-first on the same seeds: the cut in episode time
+(mean, worst seed) and on how many seeds it is shorter. The issue's targets are printed beside
+the figures they judge.
+
+The raw `mj_step` time: the seed's world, the robot holding its start pose, 2000 steps timed,
+per step, times the episode's simulated steps. Run with --workers 1 for wall figures (two
+episodes at once on two cores share the memory bus and the caches).
+
+    .venv/bin/python scripts/bench_throughput.py --seeds 7100:7150 --orders nearest two-opt de
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from picksim.sim import provenance
+from picksim.sim.evaluation.episode_job import process_robot, run_pick
+from picksim.sim.scene_source import resolve_scene
+from picksim.sim.world import build_world
+
+RAW_STEPS = 2000
+
+
+def raw_step_seconds(seed: int) -> tuple[float, float]:
+    """Seconds per `mj_step` of the orchard seed's world, the robot holding its start pose,
+    and the model's time step."""
+    world = build_world(resolve_scene("orchard", seed), process_robot())
+    data = world.new_data()
+    for _ in range(100):
+        mujoco.mj_step(world.model, data)
+    t0 = time.perf_counter()
+    for _ in range(RAW_STEPS):
+        mujoco.mj_step(world.model, data)
+    return (time.perf_counter() - t0) / RAW_STEPS, world.model.opt.timestep
+
+
+def episode(job: tuple[int, str, int | None, bool]) -> dict:
+    seed, order, fruits, record = job
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        rrd = Path(tmp) / "episode.rrd" if record else None
+        m = run_pick("orchard", seed, "de-astar", fruits, rrd_path=rrd, order=order)
+        wall = time.perf_counter() - t0
+    per_step, timestep = raw_step_seconds(seed)
+    raw = per_step * m["sim_time_s"] / timestep
+    return {"seed": seed, "order": order, "m": m, "wall": wall, "raw": raw}
+
+
+def _mean_worst(values: list[float], worst=max) -> str:
+    values = [v for v in values if v is not None]
+    return f"{np.mean(values):.2f} ({worst(values):.2f})" if values else "-"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="7100:7110", help="half-open range A:B")
+    ap.add_argument("--orders", nargs="+", default=["nearest", "two-opt", "de"])
+    ap.add_argument("--fruits", type=int, default=None)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--record", action="store_true", help="record every episode (.rrd)")
+    args = ap.parse_args()
+    a, b = (int(x) for x in args.seeds.split(":"))
+    host = provenance.host()
+    print(f"machine: {host['cpu']}, {host['cores']} cores; git {provenance.git_revision()}; "
+          f"{', '.join(f'{k} {v}' for k, v in provenance.versions().items())}")  # fmt: skip
+    jobs = [(s, o, args.fruits, args.record) for s in range(a, b) for o in args.orders]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = list(pool.map(episode, jobs))
+    by = {(r["seed"], r["order"]): r for r in rows}
+    print(f"\norchard seeds {a}:{b}, recording {'on' if args.record else 'off'}, "
+          f"{args.workers} worker(s)\n")  # fmt: skip
+    head = [
+        "order", "episodes", "picked/reachable", "contact episodes", "episode s",
+        "cycle s with base (target <= 7.0)", "cycle s arm only (target <= 5.0)",
+        "picks/h (target >= 500)", "drives per pick", "wall / raw mj_step (target <= 2)",
+    ]  # fmt: skip
+    print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
+    for o in args.orders:
+        ms = [by[(s, o)]["m"] for s in range(a, b)]
+        cyc = [m["cycle_time_s"] for m in ms]
+        picked = sum(m["fruits_picked"] for m in ms)
+        cells = [
+            o,
+            str(len(ms)),
+            f"{picked}/{sum(m['fruits_reachable'] for m in ms)}",
+            str(sum(m["robot_obstacle_contacts"] > 0 for m in ms)),
+            _mean_worst([m["sim_time_s"] for m in ms]),
+            _mean_worst([c["with_base"] for c in cyc]),
+            _mean_worst([c["arm_only"] for c in cyc]),
+            _mean_worst([m["picks_per_hour"] for m in ms], min),
+            f"{sum(m['base_drives'] for m in ms) / max(picked, 1):.2f}",
+            _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["raw"] for s in range(a, b)]),
+        ]
+        print("| " + " | ".join(cells) + " |")
+    if "nearest" in args.orders:
+        print("\nepisode time against nearest-first, same seeds (target: >= 25% shorter)\n")
+        print("| order | mean cut | worst seed's cut | seeds shorter / longer |\n|---|---|---|---|")
+        for o in args.orders:
+            if o == "nearest":
+                continue
+            cut = [1 - by[(s, o)]["m"]["sim_time_s"] / by[(s, "nearest")]["m"]["sim_time_s"]
+                   for s in range(a, b)]  # fmt: skip
+            shorter = sum(c > 0 for c in cut)
+            longer = sum(c < 0 for c in cut)
+            print(f"| {o} | {np.mean(cut):.1%} | {min(cut):.1%} | {shorter} / {longer} |")
+    print("\nper episode: seed order picked/reachable sim_s wall_s raw_mj_step_s")
+    for r in rows:
+        m = r["m"]
+        print(f"{r['seed']} {r['order']} {m['fruits_picked']}/{m['fruits_reachable']} "
+              f"{m['sim_time_s']:.1f} {r['wall']:.1f} {r['raw']:.1f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
