@@ -80,7 +80,7 @@ def run_episode(
     tried; the same arguments give the same metrics. `scene` is a Scene, a generator name or
     a scene .json path; `planner_options` go to the arm planner (e.g. {"step": 0.2});
     `order` is the visiting order (planner.pick.order: "nearest", "two-opt", "de", "exact";
-    default two-opt).
+    default exact).
     Bad input (unknown planner or option, a start pose in collision, a bad scene) raises
     picksim.sim.errors.InputError, SceneError or ValueError, with a one-line message."""
     from picksim.planner.pick.order import DEFAULT_ORDER

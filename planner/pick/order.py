@@ -191,7 +191,10 @@ ORDERS: dict[str, Callable[..., np.ndarray]] = {
     "de": lambda start, cost, seed=0: de_order(start, cost, seed),
     "exact": lambda start, cost, seed=0: exact(start, cost),
 }
-DEFAULT_ORDER = "two-opt"
+DEFAULT_ORDER = "exact"
+"""Measured best (scripts/bench_throughput.py, orchard seeds 7100-7119, paired): episode time
+-13.7% against nearest-first (worst seed -2.2%, shorter on 20 of 20), two-opt -11.7% and de
+-12.0% (each longer than nearest-first on 1 seed)."""
 NEAREST = "nearest"
 """In an episode, "nearest" is the classic greedy baseline with no plan: each time, the fruit
 nearest to the base in the plane (`PickEpisode.next_fruit`)."""
