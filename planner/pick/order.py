@@ -32,6 +32,19 @@ DE_POPULATION = 8
 """DE's population is DE_POPULATION x the number of stops (scipy's `popsize`)."""
 
 
+UNREACHABLE_S = 1e6
+"""What a visit no drive reaches costs (an infinite entry of the cost matrix): more than any
+tour of real drives, so that an order avoids it where it can (and Held-Karp's table stays
+finite: an infinite optimum had no tour to read back)."""
+
+
+def finite(start: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """start and cost as float arrays with every non-finite entry UNREACHABLE_S."""
+    start = np.where(np.isfinite(start), start, UNREACHABLE_S).astype(float)
+    cost = np.where(np.isfinite(cost), cost, UNREACHABLE_S).astype(float)
+    return start, cost
+
+
 def tour_cost(order: np.ndarray, start: np.ndarray, cost: np.ndarray) -> float:
     """start[o0] + sum of cost[o_k, o_k+1]; 0 for an empty order."""
     order = np.asarray(order, dtype=np.int64)
@@ -155,7 +168,7 @@ def exact(start: np.ndarray, cost: np.ndarray) -> np.ndarray:
         return two_opt(start, cost)
     if len(start) == 0:
         return np.zeros(0, dtype=np.int64)
-    return _held_karp(np.asarray(start, float), np.asarray(cost, float))
+    return _held_karp(*finite(np.asarray(start, float), np.asarray(cost, float)))
 
 
 def de_order(start: np.ndarray, cost: np.ndarray, seed: int = 0,
@@ -186,11 +199,12 @@ def de_order(start: np.ndarray, cost: np.ndarray, seed: int = 0,
 
 
 ORDERS: dict[str, Callable[..., np.ndarray]] = {
-    "nearest": lambda start, cost, seed=0: nearest_first(start, cost),
-    "two-opt": lambda start, cost, seed=0: two_opt(start, cost),
-    "de": lambda start, cost, seed=0: de_order(start, cost, seed),
-    "exact": lambda start, cost, seed=0: exact(start, cost),
+    "nearest": lambda start, cost, seed=0: nearest_first(*finite(start, cost)),
+    "two-opt": lambda start, cost, seed=0: two_opt(*finite(start, cost)),
+    "de": lambda start, cost, seed=0: de_order(*finite(start, cost), seed),
+    "exact": lambda start, cost, seed=0: exact(*finite(start, cost)),
 }
+"""Each (start, cost, seed) -> order; infinite costs count as UNREACHABLE_S."""
 DEFAULT_ORDER = "exact"
 """Measured best (scripts/bench_throughput.py, orchard seeds 7100-7119, paired): episode time
 -13.7% against nearest-first (worst seed -2.2%, shorter on 20 of 20), two-opt -11.7% and de

@@ -11,6 +11,7 @@ from picksim.planner.pick.order import (
     ORDERS,
     de_order,
     exact,
+    finite,
     nearest_first,
     tour_cost,
     two_opt,
@@ -68,3 +69,23 @@ def test_trapezoid_times_match_the_closed_forms():
     assert trapezoid_s(0.0, v, a) == 0.0 and trapezoid_s(-2.0, v, a) == trapezoid_s(2.0, v, a)
     assert drive_seconds(0.0, np.pi) == pytest.approx(trapezoid_s(np.pi, 1.0, 1.0))
     assert drive_seconds(3.0, 0.1) == pytest.approx(trapezoid_s(3.0, 0.5, 0.5))
+
+
+def test_unreachable_visits_are_avoided_and_never_crash_held_karp():
+    """Infinite drive costs (a stance no drive reaches from another: trellis seed 7011 crashed
+    Held-Karp's read-back with them) count as UNREACHABLE_S: every method still returns a
+    permutation, and exact is the brute-force optimum under that convention."""
+    rng = np.random.default_rng(3)
+    start, cost = _instance(rng, 6, True)
+    cost[2, :] = np.inf  # nothing after stop 2 can be reached...
+    cost[2, 2] = 0.0
+    start[4] = np.inf
+    fs, fc = finite(start, cost)
+    best = min(tour_cost(p, fs, fc) for p in itertools.permutations(range(6)))
+    for name, f in ORDERS.items():
+        order = f(start, cost, 1)
+        assert sorted(order.tolist()) == list(range(6)), name
+    assert tour_cost(ORDERS["exact"](start, cost), fs, fc) == pytest.approx(best)
+    assert ORDERS["exact"](start, cost)[-1] == 2  # ...so it goes last
+    all_inf = np.full((4, 4), np.inf)
+    assert sorted(exact(np.full(4, np.inf), all_inf).tolist()) == [0, 1, 2, 3]
