@@ -117,7 +117,7 @@ def test_kill9_leaves_no_process_and_resume_completes(tmp_path):
 
 def test_ctrl_c_exits_130_one_line_keeps_episodes_and_resume_completes(tmp_path):
     out = tmp_path / "interrupted"
-    proc = _start(out, "0:3")
+    proc = _start(out, "0:6")  # 4+ episodes still to run at the first stored one
     try:
         _wait_for(lambda: _stored(out), proc, "stored episode")
         ours = _descendants(proc.pid)
@@ -136,8 +136,8 @@ def test_ctrl_c_exits_130_one_line_keeps_episodes_and_resume_completes(tmp_path)
     assert "continue with --resume" in err
     _seconds_until_gone(ours)
     before = _stored(out)
-    assert 1 <= len(before) < 3
-    _resume_completes(out, "0:3", 3, before)
+    assert 1 <= len(before) < 6
+    _resume_completes(out, "0:6", 6, before)
 
 
 def test_ray_address_without_cluster_exit_2_one_line_nothing_written(tmp_path, capfd):
