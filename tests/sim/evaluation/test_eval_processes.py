@@ -60,10 +60,20 @@ def _workers(root: int) -> set[int]:
     return out
 
 
+def _as_shell_job() -> None:
+    """What a shell does for its jobs: SIGINT at its default, not blocked. The pytest process
+    may have it ignored or blocked by then (a library an earlier test loaded: a fresh-clone
+    suite run saw the eval ignore the SIGINT, run on 15 s and exit 0), and a child inherits
+    both; Python then never raises KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def _start(out: Path, seeds: str) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "picksim.sim.cli.main", *JOB, "--seeds", seeds, "--out", str(out)],
         cwd=ROOT,
+        preexec_fn=_as_shell_job,
         start_new_session=True,  # its own process group, as a shell job: killpg = Ctrl-C
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
