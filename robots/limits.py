@@ -18,7 +18,10 @@ BASE_POSITION_RANGE_M = 100.0
 BASE_VELOCITY = (0.5, 0.5, 1.0)  # m/s, m/s, rad/s
 BASE_ACCELERATION = (0.5, 0.5, 1.0)  # m/s^2, m/s^2, rad/s^2
 BASE_EFFORT = (800.0, 800.0, 300.0)  # N, N, N m
-ARM_ACCELERATION = (3.0, 3.0, 3.0, 6.0, 6.0, 6.0)  # rad/s^2
+ARM_ACCELERATION = (5.0, 5.0, 5.0, 6.0, 6.0, 6.0)  # rad/s^2
+"""Shoulder and elbow: 5 rad/s^2, the value of Universal Robots' own MoveIt configuration
+(ur_moveit_config joint_limits.yaml: "chosen conservatively"; the robot itself limits torques,
+not accelerations); was 3. Wrists: 6."""
 
 
 @dataclass(frozen=True)

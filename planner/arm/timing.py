@@ -30,6 +30,22 @@ TOPPRA_MARGIN = 0.9
 the limit by several percent, so it is given 90% of each limit."""
 
 
+def trapezoid_s(distance: float, velocity: float, acceleration: float) -> float:
+    """Rest-to-rest time over `distance` within a velocity and an acceleration limit."""
+    distance = abs(distance)
+    if distance * acceleration >= velocity**2:
+        return distance / velocity + velocity / acceleration
+    return 2.0 * float(np.sqrt(distance / acceleration))
+
+
+def joint_move_s(a: np.ndarray, b: np.ndarray, velocity: np.ndarray,
+                 acceleration: np.ndarray) -> float:  # fmt: skip
+    """A lower bound on the time of a motion from joints a to b: the slowest joint's
+    rest-to-rest trapezoid over its straight-line distance."""
+    d = np.abs(np.asarray(b, float) - np.asarray(a, float))
+    return max(map(trapezoid_s, d, velocity, acceleration), default=0.0)
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Samples of a timed path at a fixed period (positions and velocities per joint)."""

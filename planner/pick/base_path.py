@@ -10,6 +10,7 @@ nearest free cell by a straight segment that the exact checker must accept.
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -34,8 +35,26 @@ ESCAPE_RADIUS_M = 0.6
 FALLEN_Z_M = 0.1
 """A fruit whose bottom is below this height lies on the floor."""
 CONNECT_TRIES = 64
+"""Free cells tried at once (nearest first) when connecting a pose to the grid, in at most
+CONNECT_BATCHES batches, out to CONNECT_RADIUS_M: a stance between a tree and a fruit that fell
+beside the base (its disc is grown by the footprint) had no free cell within 0.6 m reachable
+in a straight line, the 39th nearest within 1.5 m was (orchard seed 7113: every stance after
+that failed, 7 fruit unpicked)."""
+CONNECT_BATCHES = 4
+CONNECT_RADIUS_M = 1.5
+START_CACHE = 8
+SAME_POSE = 1e-3
+"""(m, rad) A goal this close to the base's pose is where the base is: no drive."""
 BASE_REPLANS = 3
 """Grid searches again, with the cells of a segment the whole body collides on blocked."""
+
+
+@functools.cache
+def _offsets_nearest_first(r: int) -> np.ndarray:
+    """Grid offsets (i, j) with |i|, |j| <= r, nearest first (ties in a fixed order)."""
+    i, j = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")
+    offsets = np.column_stack([i.ravel(), j.ravel()])
+    return offsets[np.argsort(np.hypot(offsets[:, 0], offsets[:, 1]), kind="stable")]
 
 
 class BasePlanner:
@@ -45,6 +64,9 @@ class BasePlanner:
         radius = parts.footprint_radius() + FOOTPRINT_MARGIN_M
         self.grid: OccupancyGrid = floor_grid(scene, GRID_RESOLUTION_M, radius)
         self._graph_cache: sparse.csr_matrix | None = None
+        self._starts: dict[tuple, tuple[OccupancyGrid, np.ndarray | None]] = {}
+        """(checker, base pose) -> the grid for that checker and the start's connected cell:
+        a stance search plans from one start to hundreds of goals (each drive check)."""
 
     def distance_field(self, xy: np.ndarray):
         """Driving distance (m) over the free floor from xy to any point: a function of (N, 2)
@@ -107,15 +129,24 @@ class BasePlanner:
         x, y = float(xy[0]), float(xy[1])
         return f.xmin <= x <= f.xmax and f.ymin <= y <= f.ymax
 
-    def _free_cells_near(self, xy: np.ndarray, grid: OccupancyGrid) -> np.ndarray:
-        """Free cells of `grid` within ESCAPE_RADIUS_M of xy, nearest first."""
+    def _free_cells_near(self, xy: np.ndarray, grid: OccupancyGrid,
+                         radius: float = ESCAPE_RADIUS_M) -> np.ndarray:  # fmt: skip
+        """Free cells of `grid` within `radius` of xy, nearest first."""
         cell = grid.world_to_cell(xy[None])[0]
-        r = int(np.ceil(ESCAPE_RADIUS_M / grid.resolution))
-        offsets = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
-        offsets = offsets[np.argsort(np.hypot(offsets[:, 0], offsets[:, 1]), kind="stable")]
-        cand = cell + offsets
+        cand = cell + _offsets_nearest_first(int(np.ceil(radius / grid.resolution)))
         cand = cand[grid.contains(cand)]
         return cand[~grid.blocked[tuple(cand.T)]]
+
+    def _start(self, q: np.ndarray, checker: ValidityChecker, escape):
+        """The grid for `checker` and the cell q's base connects to (cached, see _starts)."""
+        key = (checker, tuple(np.round(np.asarray(q[:3], float), 9)))
+        if key not in self._starts:
+            grid = self._grid_for(checker)
+            cell = self._connect(q, np.asarray(q[:2], float), float(q[2]), checker, grid, escape)
+            self._starts[key] = (grid, cell)
+            while len(self._starts) > START_CACHE:
+                self._starts.pop(next(iter(self._starts)))
+        return self._starts[key]
 
     def _grid_for(self, checker: ValidityChecker) -> OccupancyGrid:
         """The floor grid with the fruit lying on the floor (fallen after a failed pick) blocked
@@ -138,25 +169,23 @@ class BasePlanner:
         """The nearest free cell of `grid` (of the first CONNECT_TRIES) that a straight move
         from xy at fixed yaw reaches collision-free under the sphere model
         (`edges(a, b, resolution)` judges the moves instead when given)."""
-        cells = self._free_cells_near(xy, grid)[:CONNECT_TRIES]
-        if len(cells) == 0:
-            return None
-        ends = grid.cell_to_world(cells)
-        seg = np.tile(np.asarray(q, float), (2 * len(cells), 1))
-        seg[:, 3:] = HOME_ARM_Q
-        seg[:, 2] = yaw
-        seg[0::2, :2] = xy
-        seg[1::2, :2] = ends
         edges = edges or checker.edges_valid
-        ok = edges(seg[0::2], seg[1::2], EDGE_RESOLUTION)
-        return cells[int(np.argmax(ok))] if ok.any() else None
+        free = self._free_cells_near(xy, grid, CONNECT_RADIUS_M)[: CONNECT_TRIES * CONNECT_BATCHES]
+        for at in range(0, len(free), CONNECT_TRIES):
+            cells = free[at : at + CONNECT_TRIES]
+            seg = np.tile(np.asarray(q, float), (2 * len(cells), 1))
+            seg[:, 3:] = HOME_ARM_Q
+            seg[:, 2] = yaw
+            seg[0::2, :2] = xy
+            seg[1::2, :2] = grid.cell_to_world(cells)
+            ok = edges(seg[0::2], seg[1::2], EDGE_RESOLUTION)
+            if ok.any():
+                return cells[int(np.argmax(ok))]
+        return None
 
     def _nearest_free_cell(self, xy: np.ndarray) -> np.ndarray | None:
         cell = self.grid.world_to_cell(xy[None])[0]
-        r = int(np.ceil(ESCAPE_RADIUS_M / self.grid.resolution))
-        offsets = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
-        offsets = offsets[np.argsort(np.hypot(offsets[:, 0], offsets[:, 1]), kind="stable")]
-        cand = cell + offsets
+        cand = cell + _offsets_nearest_first(int(np.ceil(ESCAPE_RADIUS_M / self.grid.resolution)))
         ok = self.grid.contains(cand)
         cand = cand[ok]
         free = ~self.grid.blocked[tuple(cand.T)]
@@ -222,11 +251,13 @@ class BasePlanner:
         """Base waypoints (K, 3) of (x, y, yaw) from q's base to `goal`, arm at home."""
         t0 = time.perf_counter()
         stats = PlanStats()
+        if np.max(np.abs(np.asarray(goal[:3], float) - np.asarray(q[:3], float))) < SAME_POSE:
+            here = np.asarray(q[:3], float)[None]  # the base is there: nothing to plan
+            return PlanResult(Status.SOLVED, here, "", stats, planner=f"base-{self.variant}")
         start_xy, goal_xy = np.asarray(q[:2], float), np.asarray(goal[:2], float)
-        yaw0, dyaw = float(q[2]), self._configs(q, np.zeros((2, 2)), q[2], goal[2])[-1, 2]
+        dyaw = self._configs(q, np.zeros((2, 2)), q[2], goal[2])[-1, 2]
         escape = self._escape(q, checker)
-        grid = self._grid_for(checker)
-        s_cell = self._connect(q, start_xy, yaw0, checker, grid, escape)
+        grid, s_cell = self._start(q, checker, escape)
         g_cell = self._connect(q, goal_xy, float(dyaw), checker, grid)
         if s_cell is None or g_cell is None:
             which = "start" if s_cell is None else "goal"

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from picksim.planner.arm.timing import joint_move_s
 from picksim.robots import parts
 from picksim.robots.ik import IKTarget
 from picksim.scenes.model import Fruit, Primitive
@@ -28,11 +29,18 @@ if TYPE_CHECKING:
 
 COLUMN_CLEARANCE_M = 0.01
 DROP_HEIGHTS_M = (0.2, 0.3, 0.4)
-"""TCP heights above the bin's rim tried, lowest first, when releasing a fruit."""
+"""Heights of the fruit's bottom above the bin's rim at the release, tried lowest first at
+every spot before the next: 16 fruit released at rest over the lowest spot (orchard seeds 1005,
+1013, 7113) all land from 0.2 m and from 0.3 m (15 on 7113 with the spots one radius from the
+walls), 5-11 from 0.4 m."""
 DROP_WIDE_SEEDS = 16
 """Random IK seeds per height when the usual drop seeds give no free pose."""
 SPOTS_PER_SIDE = 3
-"""The bin's floor is split into SPOTS_PER_SIDE x SPOTS_PER_SIDE drop spots."""
+"""The bin's floor is split into SPOTS_PER_SIDE x SPOTS_PER_SIDE drop spots..."""
+WALL_GAP_M = 0.02
+"""...whose fruit falls this far clear of the walls: a corner spot one radius from two walls
+(the fruit grazing both) bounced the fruit over the rim (orchard seed 7113, apple_1_3_1,
+released 0.3 m over the rim, landed 0.2 m beside the base)."""
 DROP_SPOTS_TRIED = 3
 """Spots tried, lowest pile first, before the drop is given up."""
 EXCLUDE_RAD = 0.05
@@ -54,8 +62,9 @@ def drop_spots(radius: float, contents: Sequence[BinFruit] = ()) -> list[np.ndar
     center, half = parts.bin_inner_box()
     floor = center[2] - half[2]
     spots = []
-    for gx in np.linspace(-half[0] + radius, half[0] - radius, SPOTS_PER_SIDE):
-        for gy in np.linspace(-half[1] + radius, half[1] - radius, SPOTS_PER_SIDE):
+    inset = radius + WALL_GAP_M
+    for gx in np.linspace(-half[0] + inset, half[0] - inset, SPOTS_PER_SIDE):
+        for gy in np.linspace(-half[1] + inset, half[1] - inset, SPOTS_PER_SIDE):
             xy = np.array([center[0] + gx, center[1] + gy])
             rest = floor + radius
             for f in contents:
@@ -81,14 +90,16 @@ def drop_configuration(
     """Arm joints holding the fruit over a spot of the base's bin, cup pointing down, such that
     the arm is collision-free AND clear of the fruit's fall: a vertical column from under the
     fruit down to the bin's rim is an obstacle too (an arm folded under the drop point would
-    catch the fruit); so is the `payload`, the fruit in the cup. Spots are tried lowest pile
-    first (`drop_spots`), at each the lowest of DROP_HEIGHTS_M (above the rim) that works.
-    Arm configurations within EXCLUDE_RAD of one in `exclude` (ones the arm planner found no
-    path to) do not count."""
-    for spot in drop_spots(fruit.radius, contents)[:DROP_SPOTS_TRIED]:
-        arm = _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude)
-        if arm is not None:
-            return arm
+    catch the fruit); so is the `payload`, the fruit in the cup. The lowest of DROP_HEIGHTS_M
+    that works at any spot, spots lowest pile first (`drop_spots`); there, of the poses found,
+    the one the arm reaches soonest from `q` (`joint_move_s`). Arm configurations within
+    EXCLUDE_RAD of one in `exclude` (ones the arm planner found no path to) do not count."""
+    spots = drop_spots(fruit.radius, contents)[:DROP_SPOTS_TRIED]
+    for height in DROP_HEIGHTS_M:
+        for spot in spots:
+            arm = _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude, (height,))
+            if arm is not None:
+                return arm
     return None
 
 
@@ -96,7 +107,8 @@ def _excluded(arm: np.ndarray, exclude: Sequence[np.ndarray]) -> bool:
     return any(float(np.max(np.abs(arm - e))) < EXCLUDE_RAD for e in exclude)
 
 
-def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude) -> np.ndarray | None:
+def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude,
+             heights) -> np.ndarray | None:  # fmt: skip
     robot = planner.robot
     center, half = parts.bin_inner_box()
     c, s = np.cos(q[2]), np.sin(q[2])
@@ -106,16 +118,20 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude) -> np.ndar
     spheres = planner.spheres
     base_top = spheres.centers["mobile_base"][:, 2] + spheres.radii["mobile_base"]
     floor_z = max(center[2] + half[2], float(base_top.max())) + COLUMN_CLEARANCE_M
-    # Facing backwards (pan turned by pi), the bin behind the mount is an easy reach.
+    # Seeds: where the arm is, and home facing backwards (pan turned by pi: the bin behind
+    # the mount is an easy reach); of their free poses the one the arm reaches soonest.
     home = planner.home
-    seeds = [
+    seeds = [np.asarray(q, float)] + [
         robot.configuration(q[0], q[1], q[2], home + [pan, 0, 0, 0, 0, 0])
         for pan in (np.pi, -np.pi, 0.0)
     ]
     hold = fruit.radius + 0.002  # TCP to fruit centre while held
     down = np.array([0.0, 0.0, -1.0])
     checks = []
-    for height in DROP_HEIGHTS_M:
+    here = q[robot.arm_slice]
+    arm_limits = robot.limits
+    limits = (arm_limits.velocity[robot.arm_slice], arm_limits.acceleration[robot.arm_slice])
+    for height in heights:
         tcp = np.array([xy[0], xy[1], center[2] + half[2] + height + 2 * hold])
         top = tcp[2] - hold - fruit.radius - 0.01
         column = Primitive(
@@ -127,17 +143,19 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude) -> np.ndar
         )
         checker = planner.arm_checker(q, hanging, None, (column,), payload)
         checks.append((tcp, checker))
+        found = []
         for seed in seeds:
             res = planner.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=4)
             arm = res.q[robot.arm_slice]
             if res.ok and checker.valid(arm[None])[0] and not _excluded(arm, exclude):
-                return arm
+                found.append(arm)
+        if found:
+            return min(found, key=lambda a: joint_move_s(here, a, *limits))
     # From the usual seeds IK keeps landing on the same one or two arm shapes (over the
     # shoulder, or reaching across the drop point); under a low branch both can fail while
     # other branches of the IK (elbow down, wrist flipped) are free. Seed widely, and of
     # what is free at the lowest height take the pose nearest to where the arm is (2-norm:
     # the far ones are the ones the arm planner fails to reach in its budget).
-    here = q[robot.arm_slice]
     for tcp, checker in checks:
         found = []
         for _ in range(DROP_WIDE_SEEDS):

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from picksim.planner.arm.timing import trapezoid_s
 from picksim.planner.pick.order import ORDERS, tour_cost
 from picksim.planner.pick.stance import Stance
 from picksim.robots.limits import BASE_ACCELERATION, BASE_VELOCITY
@@ -56,14 +57,6 @@ class VisitPlan:
     nearest_drive_s: float
     method: str
     seconds: float
-
-
-def trapezoid_s(distance: float, velocity: float, acceleration: float) -> float:
-    """Rest-to-rest time over `distance` within a velocity and an acceleration limit."""
-    distance = abs(distance)
-    if distance * acceleration >= velocity**2:
-        return distance / velocity + velocity / acceleration
-    return 2.0 * float(np.sqrt(distance / acceleration))
 
 
 def drive_seconds(distance_m: float, turn_rad: float) -> float:

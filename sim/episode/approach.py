@@ -25,9 +25,18 @@ from picksim.sim.episode.executor import Executor
 TRACK_TOLERANCE_M = 0.01
 CONTROL_PERIOD_S = 0.01
 APPROACH_SPEED_MPS = 0.08
+"""Mean TCP speed over the last APPROACH_SLOW_M of an approach (the cup stops 2 mm short of the
+fruit: `stance.CONTACT_DEPTH_M`), where a swaying fruit is re-aimed at most precisely."""
+APPROACH_FAST_SPEED_MPS = 0.25
+"""Mean TCP speed over the rest of the approach, from the pre-grasp (STANDOFF_M out)."""
+APPROACH_SLOW_M = 0.03
 PULL_SPEED_MPS = 0.05
+"""Twice this (0.1) saves 0.3 s a pick but the arm then springs off its path when the stem
+gives way (orchard seed 7113, apple_1_2_1: 56 mrad tracking error on the retreat)."""
 RETREAT_SPEED_MPS = 0.1
 SETTLE_S = 0.2
+"""The longest a path-following motion holds its end pose for the servos to catch up
+(`Executor.settled`)."""
 CONTACT_TOLERANCE_M = 0.012
 """The cup may seal when the TCP is this close to the contact point."""
 
@@ -114,6 +123,8 @@ def follow_path(
             qd_des[arm] = (q_next[arm] - q_cmd[arm]) / dt
         ex.command(q_des, qd_des)
         ex.step()
+        if k >= n_move and ex.settled(arm):
+            break
         if k % per_tick == 0:
             executed.append(q_cmd[arm].copy())
         why = stop() if stop is not None else ""

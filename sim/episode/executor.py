@@ -21,7 +21,12 @@ from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.world import World
 
 SETTLE_S = 0.15
-"""Time the servos get at the end of a trajectory to settle on its last point."""
+"""The longest the servos get at the end of a trajectory to settle on its last point..."""
+SETTLED_RAD = 0.002
+SETTLED_RAD_S = 0.02
+"""...they have settled when every joint moved is within SETTLED_RAD of its command and
+slower than SETTLED_RAD_S (the motion then ends there: the fixed SETTLE_S hold was dead time
+after most motions)."""
 
 
 @dataclass
@@ -113,9 +118,29 @@ class Executor:
             if reason:
                 self.command(self.q(), np.zeros(len(self.target)))
                 return FollowResult(False, self.data.time - t0, worst, reason)
+            if k >= n and self.settled(joints):
+                break
         return FollowResult(True, self.data.time - t0, worst)
 
     def hold(self, seconds: float) -> None:
         self.command(self.target, np.zeros(len(self.target)))
         for _ in range(int(round(seconds / self.world.model.opt.timestep))):
             self.step()
+
+    def settle(self, max_s: float = SETTLE_S) -> float:
+        """Hold the command until every joint is within SETTLED_RAD of it, at most `max_s`
+        (after a jolt: a stem that gave way under the pull); the time it took."""
+        self.command(self.target, np.zeros(len(self.target)))
+        t0 = float(self.data.time)
+        every = np.arange(len(self.target))
+        for _ in range(int(round(max_s / self.world.model.opt.timestep))):
+            if self.settled(every):
+                break
+            self.step()
+        return float(self.data.time) - t0
+
+    def settled(self, joints: np.ndarray) -> bool:
+        """Joints `joints` (robot order) on their command and at rest (SETTLED_RAD(_S))."""
+        err = self.data.qpos[self.world.qpos_adr[joints]] - self.target[joints]
+        speed = self.data.qvel[self.world.dof_adr[joints]]
+        return bool(np.max(np.abs(err)) < SETTLED_RAD and np.max(np.abs(speed)) < SETTLED_RAD_S)

@@ -17,6 +17,7 @@ import numpy as np
 
 from picksim.planner.arm.path import path_length
 from picksim.planner.arm.timing import Trajectory, time_parametrize
+from picksim.planner.pick.base_path import SAME_POSE
 from picksim.planner.pick.pick_planner import PAYLOAD_MARGIN_M, Payload, PickPlanner
 from picksim.scenes.model import Fruit
 from picksim.sim.episode.approach import LineResult, follow_path
@@ -36,8 +37,6 @@ then): the fruit keeps 2 mm from the real obstacles instead of PAYLOAD_MARGIN_M.
 7000-7049: in 9 of 648 picks the drop started with the held fruit inside its margin in the
 planning model (seed 7012: 0.4 mm inside, of the board under it; seed 7016: 5.6 mm), and there
 was no start to plan from."""
-ALREADY_THERE = 1e-3
-"""(m, rad): a base goal this close to the base needs no drive (stances hold a centimetre)."""
 BACK_OUT_SPEED_RAD_S = 0.5
 """Max-norm joint speed when retracing an executed motion (after a contact, or to escape)."""
 TRACKING_TUBE_RAD = 0.05
@@ -208,7 +207,7 @@ class GuardedMotion:
 
     def drive(self, base_goal: np.ndarray, outcome: FruitOutcome) -> str:
         q = self.exec.q()
-        if np.max(np.abs(np.asarray(base_goal)[:3] - q[:3])) < ALREADY_THERE:
+        if np.max(np.abs(np.asarray(base_goal)[:3] - q[:3])) < SAME_POSE:
             return ""  # a stance where the base stands (`find_stay_stance`)
         plan = self.planner.base_path(q, base_goal, self.others())
         if self.recorder is not None:

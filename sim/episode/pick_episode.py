@@ -21,6 +21,8 @@ from picksim.planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, Sta
 from picksim.planner.pick.visit_plan import VisitPlan, plan_visits
 from picksim.scenes.model import Fruit
 from picksim.sim.episode.approach import (
+    APPROACH_FAST_SPEED_MPS,
+    APPROACH_SLOW_M,
     APPROACH_SPEED_MPS,
     CONTACT_TOLERANCE_M,
     PULL_SPEED_MPS,
@@ -40,9 +42,12 @@ from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.world import World
 
 PULL_DISTANCE_M = 0.12
-LINE_SPEED_SCALE = 0.15
-"""Cartesian approach and pull run at this fraction of the joint limits."""
 RELEASE_WAIT_S = 0.6
+"""The longest the arm waits over the bin for a released fruit to fall in."""
+FALL_CHECK_S = 0.02
+"""A released fruit found inside the bin's volume at two such checks in a row has fallen in:
+the arm moves on (it used to wait RELEASE_WAIT_S every time). Where it comes to rest is
+judged at the end of the episode (`_still_in_bin`)."""
 DROP_TRIES = 2
 """Drop configurations tried from each start (where the pull ended, then home)."""
 RETRY_STAGES = ("stance", "base", "pregrasp")
@@ -178,17 +183,25 @@ class PickEpisode:
             self._event(f"{fruit.name}: target moved {drift * 100:.1f} cm, re-aim")
             return new
 
-        distance = float(
-            np.linalg.norm(
-                self.motion.tcp_points(line[-1:])[0] - self.motion.tcp_points(line[:1])[0]
+        ends = self.motion.tcp_points(line[[0, -1]])
+        distance = float(np.linalg.norm(ends[1] - ends[0]))
+        follow = retarget if self.sway.active else None
+        fast = max(distance - APPROACH_SLOW_M, 0.0)
+        res = None
+        if fast > 0.0:  # most of the way fast, to APPROACH_SLOW_M short (a swaying fruit is
+            # re-aimed in the slow part, which starts from wherever this one ends)
+            res = self.motion.follow_line(
+                line, line_duration(fast, APPROACH_FAST_SPEED_MPS), out, end=fast / distance,
+                settle_s=0.0,
+            )  # fmt: skip
+        if res is None or res.completed:
+            start = res.progress if res is not None else 0.0
+            slow = self.motion.follow_line(
+                line, line_duration(distance - fast, speed), out, start=start, retarget=follow
             )
-        )
-        res = self.motion.follow_line(
-            line,
-            line_duration(distance, speed),
-            out,
-            retarget=retarget if self.sway.active else None,
-        )
+            if res is not None:
+                slow.executed = np.vstack([res.executed, slow.executed])
+            res = slow
         self.replans += res.replans
         out.replans = res.replans
         if res.stopped_by.startswith("contact"):
@@ -283,6 +296,7 @@ class PickEpisode:
                 f"< detachment force {fruit.detach_force_n:.1f} N",
             )
         self._event(f"{fruit.name}: stem gave way at {self.stems.peak_force_n:.1f} N")
+        out.arm_time_s += self.exec.settle()  # the arm springs back as the stem lets go
         self.held = fruit.name
         payload = self._payload(fruit)
         out.stage = "retreat"
@@ -301,8 +315,7 @@ class PickEpisode:
         if reason:  # recover() lets go of the fruit and waits for it to fall
             return self._fail(out, reason)
         self._release(fruit)
-        self.exec.hold(RELEASE_WAIT_S)
-        inside = in_bin(self.world, self.data, fruit.name)
+        inside = self._let_fall(fruit)
         if inside:
             self.contacts.add_payload(fruit_geom)
             self.in_bin.add(fruit.name)
@@ -425,6 +438,26 @@ class PickEpisode:
         self.motion.arm_history.clear()
         return ""
 
+    def _let_fall(self, fruit: Fruit) -> bool:
+        """Hold the arm while the released fruit falls, until it is in the bin (see
+        FALL_CHECK_S) or RELEASE_WAIT_S has passed; whether it is in the bin then."""
+        inside, waited = 0, 0.0
+        while waited < RELEASE_WAIT_S - 1e-9 and inside < 2:
+            self.exec.hold(FALL_CHECK_S)
+            waited += FALL_CHECK_S
+            inside = inside + 1 if in_bin(self.world, self.data, fruit.name) else 0
+        return in_bin(self.world, self.data, fruit.name)
+
+    def _still_in_bin(self) -> None:
+        """The final verdict: a fruit counted picked that has since left the bin (bounced
+        out, knocked out) is not picked."""
+        for out in self.outcomes:
+            if out.picked and not in_bin(self.world, self.data, out.name):
+                out.picked, out.stage = False, "drop"
+                out.reason = "fell out of the bin after it was released"
+                self.in_bin.discard(out.name)
+                self._event(f"{out.name}: {out.reason}", "WARN")
+
     def _release(self, fruit: Fruit) -> None:
         self.held = None
         eq = self.world.model.equality(f"suction/{fruit.name}").id
@@ -533,5 +566,6 @@ class PickEpisode:
             outcome.tries = 2
             self.outcomes.append(outcome)
         self.contacts.new_attempt()
+        self._still_in_bin()
         self._event("episode end")
         return self.outcomes

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from picksim.planner.arm.timing import time_parametrize
+from picksim.planner.arm.timing import joint_move_s, time_parametrize
 
 V = np.array([1.0, 0.8, 1.5])
 A = np.array([2.0, 1.0, 3.0])
@@ -30,6 +30,18 @@ def test_duration_is_not_slower_than_rest_to_rest():
 
     wp = np.array([[0, 0, 0], [1.0, 0.5, 0.2], [1.5, 1.0, 0.0]])
     assert time_parametrize(wp, V, A).duration <= _segments(wp, V, A, 0.01).duration
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_joint_move_s_is_the_time_of_a_straight_time_optimal_move(seed):
+    """Along a straight joint segment the time-optimal move is the slowest joint's
+    trapezoid; TOPP-RA (given 90% of each limit) takes at most 1/0.9 of it, never less."""
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
+    bound = joint_move_s(a, b, V, A)
+    taken = time_parametrize(np.array([a, b]), V, A).duration
+    assert bound <= taken + 0.01 <= bound / 0.9 + 0.03
+    assert joint_move_s(a, a, V, A) == 0.0
 
 
 class _SlabChecker:

@@ -125,3 +125,30 @@ def test_the_base_drives_the_yaws_its_shortcut_checked(robot):
     full = np.tile(q, (len(plan.waypoints), 1))
     full[:, :3] = plan.waypoints
     assert checker.edges_valid(full[:-1], full[1:], 0.005).all()
+
+
+def test_a_goal_where_the_base_stands_needs_no_plan(robot, setting):
+    scene, planner, checker = setting
+    q = robot.configuration(scene.base_start.x, scene.base_start.y, 0.3)
+    plan = planner.base.plan(q, q[:3] + 1e-4, checker)
+    assert plan.solved and len(plan.waypoints) == 1
+    np.testing.assert_allclose(plan.waypoints[0], q[:3])
+
+
+def test_a_stance_between_a_tree_and_a_fallen_fruit_can_still_drive_away(robot):
+    """Orchard seed 7113: the base stood at a tree with a fruit that had bounced out of the
+    bin lying 0.3 m from its side; the fruit's grown disc left none of the 64 free grid cells
+    nearest the base reachable in a straight line, and every later stance failed ("no free
+    floor reachable in a straight line from the start", 7 fruit unpicked)."""
+    scene = generators.generate("orchard", 7113)
+    planner = PickPlanner(robot, scene, "de-astar", 7113)
+    fallen = Fruit("fallen", (3.5834, 3.5506, 0.0366), 0.0368, (3.5834, 3.5506, 0.5), 10.0)
+    hanging = [*(f for f in scene.fruit if f.name != "apple_1_3_1"), fallen]
+    checker = planner.whole_body_checker(hanging, None)
+    q = robot.configuration(3.9234, 3.0580, 0.2765)
+    assert checker.valid(q[None])[0]
+    plan = planner.base.plan(q, np.array([3.64, 0.84, -2.44]), checker)  # the next row
+    assert plan.solved, plan.reason
+    full = np.tile(q, (len(plan.waypoints), 1))
+    full[:, :3] = plan.waypoints
+    assert checker.edges_valid(full[:-1], full[1:], 0.005).all()

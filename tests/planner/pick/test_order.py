@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+from picksim.planner.arm.timing import trapezoid_s
 from picksim.planner.pick.order import (
     ORDERS,
     de_order,
@@ -16,7 +17,7 @@ from picksim.planner.pick.order import (
     tour_cost,
     two_opt,
 )
-from picksim.planner.pick.visit_plan import drive_seconds, trapezoid_s
+from picksim.planner.pick.visit_plan import drive_seconds
 
 
 def _instance(rng, n, asymmetric):

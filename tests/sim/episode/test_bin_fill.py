@@ -20,9 +20,9 @@ from picksim.sim.world import build_world
 FALL_S, SETTLE_S = 0.6, 1.5
 
 
-def _fill(robot, seed: int, spot_rule) -> tuple[int, int]:
+def _fill(robot, seed: int, spot_rule, height: float = DROP_HEIGHTS_M[0]) -> tuple[int, int]:
     """Release every ripe fruit of orchard `seed` one by one over the bin (the arm at home, the
-    fruit's bottom DROP_HEIGHTS_M[0] over the rim, as the drop stage lets go of it) at the spot
+    fruit's bottom `height` over the rim, as the drop stage lets go of it) at the spot
     `spot_rule(fruit, contents)` gives; (landed, dropped)."""
     scene = generate("orchard", seed)
     world = build_world(scene, robot)
@@ -39,7 +39,7 @@ def _fill(robot, seed: int, spot_rule) -> tuple[int, int]:
         adr, dof = joint.qposadr[0], joint.dofadr[0]
         xy = spot_rule(f, contents)
         hold = f.radius + 0.002
-        local = np.array([xy[0], xy[1], center[2] + half[2] + DROP_HEIGHTS_M[0] + hold])
+        local = np.array([xy[0], xy[1], center[2] + half[2] + height + hold])
         data.qpos[adr : adr + 3] = origin + rot @ local
         data.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
         data.qvel[dof : dof + 6] = 0.0
@@ -78,6 +78,13 @@ def test_a_spot_with_a_fruit_under_it_comes_after_the_free_ones():
 def test_fruit_dropped_at_the_lowest_spot_all_land_in_the_bin(robot, seed):
     landed, dropped = _fill(robot, seed, lambda f, contents: drop_spots(f.radius, contents)[0])
     assert landed == dropped == 16
+
+
+def test_fruit_dropped_from_the_second_height_all_land_clear_of_the_walls(robot):
+    """Seed 7113 from 0.3 m: with the spots one radius from the walls, a corner drop bounced
+    over the rim (15 of 16 landed); WALL_GAP_M keeps them clear."""
+    rule = lambda f, contents: drop_spots(f.radius, contents)[0]  # noqa: E731
+    assert _fill(robot, 7113, rule, DROP_HEIGHTS_M[1]) == (16, 16)
 
 
 def test_fruit_dropped_over_the_centre_do_not_all_land(robot):

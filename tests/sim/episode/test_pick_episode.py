@@ -4,6 +4,7 @@ unreachable fruit are recorded and skipped."""
 import dataclasses
 import json
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -56,6 +57,29 @@ def test_a_fruit_ends_in_the_bin_without_contacts(small_run):
         if not o.picked:
             assert o.reason  # every failure says why
     assert episode.contacts.total.steps_in_contact == sum(o.contacts for o in episode.outcomes)
+
+
+def test_a_fruit_that_leaves_the_bin_later_is_not_picked(small_run):
+    """The verdict is where the fruit lies at the end of the episode (one that bounced or
+    was knocked out after its release was counted picked before)."""
+    episode, _ = small_run
+    first = next(o for o in episode.outcomes if o.picked)
+    joint = episode.world.model.joint(f"fruit/{first.name}")
+    adr = joint.qposadr[0]
+    saved = episode.data.qpos.copy(), [dataclasses.replace(o) for o in episode.outcomes]
+    try:
+        episode.data.qpos[adr : adr + 3] += (0.0, 0.0, -5.0)  # under the floor, out of the bin
+        mujoco.mj_forward(episode.world.model, episode.data)
+        episode._still_in_bin()
+        after = next(o for o in episode.outcomes if o.name == first.name)
+        assert not after.picked and "fell out of the bin" in after.reason
+        assert all(o.picked == s.picked for o, s in zip(episode.outcomes, saved[1], strict=True)
+                   if o.name != first.name)  # fmt: skip
+    finally:
+        episode.data.qpos[:] = saved[0]
+        episode.outcomes[:] = saved[1]
+        episode.in_bin.add(first.name)
+        mujoco.mj_forward(episode.world.model, episode.data)
 
 
 def test_recording_holds_poses_plans_and_events(small_run):

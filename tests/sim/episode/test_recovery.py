@@ -16,7 +16,8 @@ from picksim.planner.pick.stance import REACH_ARM_Q
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
 from picksim.scenes.model import Primitive
-from picksim.sim.episode.approach import follow_path
+from picksim.sim.episode.approach import SETTLE_S, follow_path
+from picksim.sim.episode.executor import SETTLED_RAD
 from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
 from picksim.sim.world import build_world
 
@@ -69,6 +70,9 @@ def test_a_line_is_executed_along_the_checked_joint_path(robot):
     worst = max(_distance_to_polyline(s, line[:, arm]) for s in res.executed)
     assert worst < 1e-9  # every commanded sample lies on the checked segments
     assert np.linalg.norm(_tcp(robot, episode.exec.q()) - (tcp + 0.08 * axis)) < 0.005
+    # it ends once the servos have caught up (SETTLED_RAD), not after a fixed SETTLE_S
+    assert np.max(np.abs(episode.exec.q()[arm] - line[-1, arm])) < SETTLED_RAD
+    assert 1.0 < res.duration_s < 1.0 + SETTLE_S
 
 
 def test_a_line_through_an_obstacle_is_refused(robot):
