@@ -127,6 +127,12 @@ def failed(metrics: dict) -> bool:
     return picked < reach or metrics["robot_obstacle_contacts"] > 0
 
 
+def crashed(spec: EpisodeSpec) -> dict:
+    """The result of an episode whose worker process died (`run_episode`'s error shape)."""
+    why = "the worker process died running this episode (a crash in native code or out of memory)"
+    return {"spec": asdict(spec), "key": spec.key, "status": "error", "error": why}
+
+
 def run_episode(spec: EpisodeSpec) -> dict:
     """Run the episode of `spec`; return {"spec": ..., "status": "ok"|"error", "metrics"|"error"}.
 

@@ -102,41 +102,81 @@ def _sigint_blocked() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def run_local(specs: Sequence[EpisodeSpec], workers: int, on_result: OnResult) -> None:
+ISOLATE_AFTER = 2
+"""An episode left unfinished by this many broken pools runs alone next: if its worker dies
+again, it is the one that kills it (the others were only beside it or queued)."""
+
+
+def run_local(
+    specs: Sequence[EpisodeSpec],
+    workers: int,
+    on_result: OnResult,
+    job: Callable[[EpisodeSpec], dict] | None = None,
+) -> None:
     """A pool of `workers` spawned processes (spawn: no state inherited from this process).
     The one-thread variables are set while the pool runs, so the children start with them.
 
-    Ctrl-C (or an error in `on_result`) terminates the workers at once: the episodes they were
-    running are lost, those already passed to `on_result` are not."""
+    A worker that dies (a crash in native code, killed for memory) breaks the pool: the
+    episodes it left unfinished run again in a new one; one left unfinished ISOLATE_AFTER
+    times runs alone, and if its worker dies then too it is recorded as an error
+    (`episode_job.crashed`) and the evaluation goes on. Ctrl-C (or an error in `on_result`)
+    terminates the workers at once: the episodes they were running are lost, those already
+    passed to `on_result` are not. `job` (default `run_episode`) is what a worker runs."""
+    from picksim.sim.evaluation.episode_job import crashed, run_episode
+
+    job = job or run_episode
+    todo = list(range(len(specs)))
+    broken = [0] * len(specs)
+    while todo:
+        alone = [i for i in todo if broken[i] >= ISOLATE_AFTER][:1]
+        batch = alone or todo
+        unfinished = _run_pool([specs[i] for i in batch], workers, on_result, job)
+        left = {batch[k] for k in unfinished}
+        if alone and left:
+            on_result(crashed(specs[alone[0]]))
+            left.clear()
+        for i in left:
+            broken[i] += 1
+        todo = [i for i in todo if i in left or i not in batch]
+
+
+def _run_pool(specs: Sequence[EpisodeSpec], workers: int, on_result: OnResult, job) -> list[int]:
+    """Run `specs` in one pool; the indices of those a broken pool left unfinished."""
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
-    from picksim.sim.evaluation.episode_job import run_episode
-
-    if not specs:
-        return
     saved = {k: os.environ.get(k) for k in ONE_THREAD}
     os.environ.update(ONE_THREAD)
     ctx = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
-    )
+        max_workers=min(workers, len(specs)), mp_context=ctx, initializer=_worker_init,
+        initargs=(os.getpid(),),
+    )  # fmt: skip
+    unfinished = []
     try:
         # The workers are spawned by these submits, in this thread. With SIGINT blocked here
         # they inherit the blocked mask, so a Ctrl-C while they import cannot interrupt them
         # (with a traceback each); a Ctrl-C meanwhile stays pending for us and is raised below.
         with _sigint_blocked():
-            pending = {pool.submit(run_episode, s) for s in specs}
+            index = {pool.submit(job, s): k for k, s in enumerate(specs)}
+        pending = set(index)
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
-                on_result(fut.result())
+                try:
+                    result = fut.result()
+                except BrokenProcessPool:
+                    unfinished.append(index[fut])
+                    continue
+                on_result(result)
     except BaseException:
         _stop_workers(pool)
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
         _restore(saved)
+    return sorted(unfinished)
 
 
 def _host_port(address: str) -> tuple[str, int] | None:
