@@ -167,10 +167,13 @@ def _improved(**options: Any) -> Planner:
     return LatticeAStar(LatticeOptions(**options), "improved-astar")
 
 
-DE_ASTAR_DEFAULTS: dict[str, Any] = {"rounds": 0}
+DE_ASTAR_DEFAULTS: dict[str, Any] = {"rounds": 0, "weight": 2.0}
 """Where de-astar differs from its stages' own defaults: tightening does what the random
 shortcut rounds did, better and cheaper (MBM, 395 problems: the same mean lengths or shorter
-at fewer configurations checked), so only the greedy shortcut pass runs."""
+at fewer configurations checked), so only the greedy shortcut pass runs; the lattice's
+heuristic weight is 2 (improved-astar's 3 finds its first path sooner, but routes that end
+longer after refinement: MBM box mean length 4.68 -> 4.54, table_pick 5.684 -> 5.677, at the
+same median time)."""
 
 
 def _de_astar(**options: Any) -> Planner:

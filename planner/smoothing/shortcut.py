@@ -43,7 +43,7 @@ class ShortcutOptions:
             raise ValueError("rounds must be >= 0, batch >= 1, check_resolution > 0")
 
 
-class _Edges:
+class EdgeChecks:
     """Coarse-then-dense edge checks against one checker (one check when dense >= coarse)."""
 
     def __init__(self, checker: CountingChecker, coarse: float, dense: float):
@@ -62,7 +62,7 @@ class _Edges:
         return bool(self.c.edges_valid(qs[:-1], qs[1:], self.dense).all())
 
 
-def greedy_pass(path: np.ndarray, edges: _Edges, chunk: int = 4) -> np.ndarray:
+def greedy_pass(path: np.ndarray, edges: EdgeChecks, chunk: int = 4) -> np.ndarray:
     """Keep the start; from each kept waypoint go to the farthest later one in straight sight.
 
     Candidates are screened far to near, `chunk` edges per call, so the search for the farthest
@@ -91,7 +91,7 @@ def _point_at(path: np.ndarray, cum: np.ndarray, t: np.ndarray) -> tuple[np.ndar
     return path[seg] + frac * (path[seg + 1] - path[seg]), seg
 
 
-def random_round(path: np.ndarray, edges: _Edges, rng: np.random.Generator, batch: int):
+def random_round(path: np.ndarray, edges: EdgeChecks, rng: np.random.Generator, batch: int):
     """One batch of random partial shortcuts; the path with the valid ones applied."""
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     t = np.sort(rng.uniform(0.0, cum[-1], size=(batch, 2)), axis=1)
@@ -130,7 +130,7 @@ class Shortcutter:
         t0 = time.perf_counter()
         opts = with_overrides(self.options, problem.options)
         checker = CountingChecker(problem.checker)
-        edges = _Edges(checker, opts.check_resolution, problem.resolution)
+        edges = EdgeChecks(checker, opts.check_resolution, problem.resolution)
         rng = problem.rng()
         out = greedy_pass(path, edges) if opts.greedy and len(path) > 2 else path
         deadline = t0 + (problem.budget.max_seconds or np.inf)

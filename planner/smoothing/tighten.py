@@ -9,6 +9,12 @@ largest of `fractions` whose two new edges pass the coarse screen; then again at
 finer, segment length. The length never grows: |a - q| + |q - b| is convex in q and smallest
 on the chord. A vertex that found no free move is not tried again until a neighbour moves.
 
+Pulling straightens a run between two bends only round by round (each vertex moves to its
+neighbours' chord); a greedy shortcut over the settled vertices straightens it at once. So the
+settled path is shortcut (`shortcut.greedy_pass`) and pulled again at `repass_segments`
+(`repass_rounds` each); the shorter of the two is the result. MBM, with de-astar's lattice
+weight 2: table_pick mean length 5.677 -> 5.649, bookshelf_thin 6.08 -> 5.94, for 1-3 ms.
+
 Validity: the moves are screened at `screen_resolution`; the result is then checked at the
 problem's resolution (or `dense_resolution`, whichever is finer) in one call, and the vertices
 of every failing segment step back to where they were one round earlier (their neighbours'
@@ -21,6 +27,7 @@ scripts/bench_mbm.py's ablation gives the length each stage leaves on every MBM 
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -36,19 +43,22 @@ from picksim.planner.arm.problem import (
     with_overrides,
 )
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from picksim.planner.smoothing.shortcut import EdgeChecks, greedy_pass
 
 
 @dataclass(frozen=True)
 class TightenOptions:
     """Rounds per level, the longest segment at each level (L2, rad, coarse to fine), move
     fractions tried (largest first), screening step and the finest final check step
-    (max-norm, rad)."""
+    (max-norm, rad); the levels and rounds of the pass after the greedy shortcut (() : none)."""
 
     tighten_rounds: int = 3
     max_segments: tuple[float, ...] = (0.4, 0.2)
     fractions: tuple[float, ...] = (1.0,)
     screen_resolution: float = 1.0 / 32.0
     dense_resolution: float = DEFAULT_EDGE_RESOLUTION_RAD
+    repass_segments: tuple[float, ...] = (0.2, 0.1)
+    repass_rounds: int = 2
 
     def __post_init__(self) -> None:
         if self.tighten_rounds < 0:
@@ -59,6 +69,8 @@ class TightenOptions:
             raise ValueError(f"fractions must be in (0, 1], got {self.fractions}")
         if not (self.screen_resolution > 0 and self.dense_resolution > 0):
             raise ValueError("screen_resolution and dense_resolution must be > 0")
+        if self.repass_rounds < 0 or not all(m > 0 for m in self.repass_segments):
+            raise ValueError("repass_rounds must be >= 0 and repass_segments > 0")
 
 
 def split_counts(path: np.ndarray, max_segment: float) -> np.ndarray:
@@ -182,6 +194,14 @@ class Tightener:
         checker = CountingChecker(problem.checker)
         res = min(problem.resolution, opts.dense_resolution)
         taut = settle(pull_rounds(path, checker, opts), checker, res) if len(path) > 1 else None
+        if taut is not None and len(taut) > 2 and opts.repass_segments and opts.repass_rounds:
+            cut = greedy_pass(taut, EdgeChecks(checker, opts.screen_resolution, res))
+            again = dataclasses.replace(
+                opts, max_segments=opts.repass_segments, tighten_rounds=opts.repass_rounds
+            )
+            second = settle(pull_rounds(cut, checker, again), checker, res)
+            if second is not None and path_length(second) < path_length(taut):
+                taut = second
         stats = PlanStats(configs_checked=checker.count)
         stats.seconds[self.name] = time.perf_counter() - t0
         if taut is None:

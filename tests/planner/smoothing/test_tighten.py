@@ -78,3 +78,15 @@ def test_free_space_and_subdivision():
         TightenOptions(fractions=(1.5,))
     with pytest.raises(ValueError):
         TightenOptions(max_segments=())
+
+
+def test_the_repass_after_a_greedy_shortcut_straightens_what_pulling_left():
+    """Three rounds of pulling leave the runs between the bends bent; the greedy shortcut over
+    the settled vertices straightens them at once, and the second pass is what is kept."""
+    world = wall_world()
+    once = finish(world, DETOUR, repass_segments=())
+    twice = finish(world, DETOUR)
+    assert once.solved and twice.solved
+    assert path_valid(world, twice.waypoints, 0.005)
+    assert path_length(twice.waypoints) < path_length(once.waypoints) - 0.01
+    assert path_length(twice.waypoints) >= TAUT - 1e-9
