@@ -329,6 +329,9 @@ class PickEpisode:
             self._event(f"{fruit.name}: the next fruit is picked from here: not going home")
         else:
             reason = self.motion.move_arm(self.planner.home, out, None, "home")
+            if "arm planning failed" in reason:  # as every stage: once more on a larger budget
+                reason = self.motion.move_arm(self.planner.home, out, None, "home", None,
+                                              RETRY_EFFORT)  # fmt: skip
             if not reason:
                 self.motion.arm_history.clear()
         tally = self.contacts.new_attempt()
