@@ -9,53 +9,38 @@ pick a failure, and a fruit counts as picked only when its body ends inside the 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
-from picksim.planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance, StanceFailure
+from picksim.planner.pick.stance import Stance, StanceFailure
 from picksim.planner.pick.visit_plan import VisitPlan, plan_visits
 from picksim.scenes.model import Fruit
 from picksim.sim.episode.approach import (
-    APPROACH_FAST_SPEED_MPS,
-    APPROACH_SLOW_M,
-    APPROACH_SPEED_MPS,
-    CONTACT_TOLERANCE_M,
     PULL_SPEED_MPS,
-    RETREAT_SPEED_MPS,
-    TRACK_TOLERANCE_M,
-    contact_miss,
     line_duration,
 )
+from picksim.sim.episode.bin_drops import RELEASE_WAIT_S, BinDrops
 from picksim.sim.episode.contact_monitor import ContactMonitor
 from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
-from picksim.sim.episode.fruit_outcome import FruitOutcome, bin_contents, in_bin
+from picksim.sim.episode.fruit_outcome import FruitOutcome
 from picksim.sim.episode.guarded_motion import GuardedMotion
+from picksim.sim.episode.near_fruit import PULL_DISTANCE_M, NearFruitMotions
 from picksim.sim.episode.stem_monitor import StemMonitor
 from picksim.sim.episode.sway import SwayDriver
 from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.world import World
 
-PULL_DISTANCE_M = 0.12
-RELEASE_WAIT_S = 0.6
-"""The longest the arm waits over the bin for a released fruit to fall in."""
-FALL_CHECK_S = 0.02
-"""A released fruit found inside the bin's volume at two such checks in a row has fallen in:
-the arm moves on (it used to wait RELEASE_WAIT_S every time). Where it comes to rest is
-judged at the end of the episode (`_still_in_bin`)."""
-DROP_TRIES = 2
-"""Drop configurations tried from each start (where the pull ended, then home)."""
 RETRY_STAGES = ("stance", "base", "pregrasp")
 """A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
 more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
 
 
-class PickEpisode:
+class PickEpisode(NearFruitMotions, BinDrops):
     def __init__(
         self,
         world: World,
@@ -147,90 +132,6 @@ class PickEpisode:
         return Payload(tuple(float(x) for x in center), fruit.radius)
 
     # -- one pick ------------------------------------------------------------------------
-    def _approach(self, fruit: Fruit, stance: Stance, out: FruitOutcome) -> str:
-        """The cup closes in on the fruit along a checked straight line from where the arm
-        is (re-aimed, and re-checked, when a swaying fruit drifts)."""
-        fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
-        axis, offset = stance.axis, fruit.radius - CONTACT_DEPTH_M
-        q0 = self.exec.q()
-        aim = self.data.xpos[fruit_body] - axis * offset
-        line, why = self.planner.checked_line(q0, aim, axis, self.others(), fruit)
-        if line is None:  # the base stopped a few mm off the stance: try the stance's own line
-            arm = self.robot.arm_slice
-            alt = np.tile(q0, (len(stance.approach), 1))
-            alt[:, arm] = stance.approach[:, arm]
-            checker = self.planner.arm_checker(q0, self.others(), fruit)
-            ok = checker.edges_valid(alt[:-1, arm], alt[1:, arm], DEFAULT_EDGE_RESOLUTION_RAD)
-            if not np.all(ok):
-                return f"approach from the reached pre-grasp: {why}"
-            line = alt
-        if self.recorder is not None:
-            self.recorder.planned_path(
-                float(self.data.time), "approach", self.motion.tcp_points(line)
-            )
-        speed = APPROACH_SPEED_MPS
-
-        def retarget(q_cmd: np.ndarray):
-            nonlocal aim
-            now = self.data.xpos[fruit_body] - axis * offset
-            drift = float(np.linalg.norm(now - aim))
-            if drift <= TRACK_TOLERANCE_M:
-                return None
-            new, why = self.planner.checked_line(q_cmd, now, axis, self.others(), fruit)
-            if new is None:
-                return f"re-aimed approach line: {why}"
-            aim = now
-            self._event(f"{fruit.name}: target moved {drift * 100:.1f} cm, re-aim")
-            return new
-
-        ends = self.motion.tcp_points(line[[0, -1]])
-        distance = float(np.linalg.norm(ends[1] - ends[0]))
-        follow = retarget if self.sway.active else None
-        fast = max(distance - APPROACH_SLOW_M, 0.0)
-        res = None
-        if fast > 0.0:  # most of the way fast, to APPROACH_SLOW_M short (a swaying fruit is
-            # re-aimed in the slow part, which starts from wherever this one ends)
-            res = self.motion.follow_line(
-                line, line_duration(fast, APPROACH_FAST_SPEED_MPS), out, end=fast / distance,
-                settle_s=0.0,
-            )  # fmt: skip
-        if res is None or res.completed:
-            start = res.progress if res is not None else 0.0
-            slow = self.motion.follow_line(
-                line, line_duration(distance - fast, speed), out, start=start, retarget=follow
-            )
-            if res is not None:
-                slow.executed = np.vstack([res.executed, slow.executed])
-            res = slow
-        self.replans += res.replans
-        out.replans = res.replans
-        if res.stopped_by.startswith("contact"):
-            self.motion.back_out(res.executed, f"approach: {res.stopped_by}", out)
-            return f"approach: stopped, {res.stopped_by}"
-        self.motion.arm_history.append(res.executed)
-        if res.stopped_by:
-            return f"approach: {res.stopped_by}"
-        miss = contact_miss(self.exec, fruit_body, axis, offset)
-        if miss > CONTACT_TOLERANCE_M:
-            return f"cup missed the fruit by {miss * 100:.1f} cm"
-        return ""
-
-    def _pull_line(self, fruit: Fruit, stance: Stance) -> np.ndarray:
-        """The checked line the cup backs out along (pull, then retreat): straight back along
-        the axis; if that line does not pass, the approach the arm just executed, reversed."""
-        q = self.exec.q()
-        tcp = self.data.site_xpos[self.world.tcp_site].copy()
-        back = max(PULL_DISTANCE_M, STANDOFF_M)
-        line, _ = self.planner.checked_line(
-            q, tcp - stance.axis * back, stance.axis, self.others(), fruit
-        )
-        if line is not None:
-            return line
-        came = self.motion.arm_history[-1][::-1]
-        path = np.tile(self.exec.target, (len(came), 1))
-        path[:, self.robot.arm_slice] = came
-        return path
-
     def pick(self, fruit: Fruit) -> FruitOutcome:
         out = FruitOutcome(fruit.name, detach_force_n=fruit.detach_force_n)
         t_start = float(self.data.time)
@@ -352,72 +253,6 @@ class PickEpisode:
         self._event(f"{fruit.name}: picked in {out.cycle_time_s:.1f} s")
         return out
 
-    def _retreat(
-        self,
-        fruit: Fruit,
-        line: np.ndarray,
-        progress: float,
-        length_m: float,
-        payload: Payload,
-        out: FruitOutcome,
-        always: bool = False,
-    ) -> str:
-        """When the fruit in the cup is too close to the tree for the drop motion to start
-        (it came off its stem next to branches and leaves), or `always`, go on backing out
-        along the checked pull line to the pre-grasp distance."""
-        q = self.exec.q()
-        checker = self.planner.arm_checker(q, self.others(), None, payload=payload)
-        end = min(1.0, (STANDOFF_M + CONTACT_DEPTH_M) / max(length_m, 1e-9))
-        if end <= progress or (not always and checker.valid(q[self.robot.arm_slice][None])[0]):
-            return ""
-        self._retreated = True
-        back = (end - progress) * length_m
-        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the pull line")
-        res = self.motion.follow_line(
-            line, line_duration(back, RETREAT_SPEED_MPS), out, start=progress, end=end
-        )
-        if res.stopped_by:
-            self.motion.back_out(res.executed, f"retreat: {res.stopped_by}", out)
-            return f"retreat: stopped, {res.stopped_by}"
-        self.motion.arm_history.append(res.executed)
-        return ""
-
-    def _to_drop(
-        self, fruit: Fruit, payload: Payload, out: FruitOutcome, back_off: Callable[[], str]
-    ) -> str:
-        """The held fruit to over the bin. Where the planner finds no arm path to the drop
-        configuration (it spent its whole budget), another one is chosen (DROP_TRIES in all);
-        if none is reachable from where the pull left the arm, the arm backs out along the pull
-        line to the pre-grasp distance (`back_off`: the way the cup came in), carries the fruit
-        home and tries again from there, planning on RETRY_EFFORT x the usual budget. "" when
-        it got there."""
-        reason, tried = "", []
-        for stage, effort in (("drop", 1), ("drop from home", RETRY_EFFORT)):
-            if stage != "drop":
-                self._event(f"{fruit.name}: {reason}; carrying the fruit home first", "WARN")
-                backed = back_off()
-                if backed:
-                    return f"{reason}; then {backed}"
-                home = self.motion.move_arm(self.planner.home, out, None, "home with the fruit",
-                                            payload, effort)  # fmt: skip
-                if home:
-                    return f"{reason}; then {home}"
-            for _ in range(DROP_TRIES):
-                drop = self.planner.drop_configuration(
-                    self.exec.q(), self.others(), fruit, self.rng, payload,
-                    bin_contents(self.world, self.data, self.in_bin), tried,
-                )  # fmt: skip
-                if drop is None:
-                    if not tried:
-                        self.ik_failures += 1
-                        return "no collision-free IK solution over the bin"
-                    break
-                tried.append(drop)
-                reason = self.motion.move_arm(drop, out, None, stage, payload, effort)
-                if "arm planning failed" not in reason:
-                    return reason
-        return reason
-
     def recover(self, fruit: Fruit | None) -> str:
         """Bring the arm home after a failed pick (suction off first). A start the planner
         finds in collision is a state to escape, not an error: the executed motions since the
@@ -440,33 +275,6 @@ class PickEpisode:
             self.motion.retrace(self.motion.arm_history.pop())
         self.motion.arm_history.clear()
         return ""
-
-    def _let_fall(self, fruit: Fruit) -> bool:
-        """Hold the arm while the released fruit falls, until it is in the bin (see
-        FALL_CHECK_S) or RELEASE_WAIT_S has passed; whether it is in the bin then."""
-        inside, waited = 0, 0.0
-        while waited < RELEASE_WAIT_S - 1e-9 and inside < 2:
-            self.exec.hold(FALL_CHECK_S)
-            waited += FALL_CHECK_S
-            inside = inside + 1 if in_bin(self.world, self.data, fruit.name) else 0
-        return in_bin(self.world, self.data, fruit.name)
-
-    def _still_in_bin(self) -> None:
-        """The final verdict: a fruit counted picked that has since left the bin (bounced
-        out, knocked out) is not picked."""
-        for out in self.outcomes:
-            if out.picked and not in_bin(self.world, self.data, out.name):
-                out.picked, out.stage = False, "drop"
-                out.reason = "fell out of the bin after it was released"
-                self.in_bin.discard(out.name)
-                self._event(f"{out.name}: {out.reason}", "WARN")
-
-    def _release(self, fruit: Fruit) -> None:
-        self.held = None
-        eq = self.world.model.equality(f"suction/{fruit.name}").id
-        if self.data.eq_active[eq]:
-            self.data.eq_active[eq] = 0
-            self._event(f"{fruit.name}: suction off")
 
     def _fail(self, out: FruitOutcome, reason: str, tally_done: bool = False) -> FruitOutcome:
         if not tally_done:
