@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
-from picksim.planner.pick import pick_planner
+from picksim.planner.pick import stance_search
 from picksim.planner.pick.pick_planner import PickPlanner
 from picksim.planner.pick.stance import Stance, StanceFailure
 from picksim.robots.robot import load_robot
@@ -30,7 +30,7 @@ def setup():
 def test_the_wide_search_finds_what_the_usual_candidates_miss(setup, monkeypatch):
     robot, scene, fruit, q = setup
     hanging = list(scene.fruit)
-    monkeypatch.setattr(pick_planner, "WIDE_IK_SOLVES", 0)
+    monkeypatch.setattr(stance_search, "WIDE_IK_SOLVES", 0)
     narrow = PickPlanner(robot, scene, "de-astar", SEED).stance(
         fruit, q, hanging, np.random.default_rng(0)
     )

@@ -1,0 +1,195 @@
+"""Where the robot stands to pick a fruit: the stance tests every stance must pass, the stay,
+fast and wide searches, and the stances the visit plan asks for. A mixin of `PickPlanner` (it
+uses the planner's checkers, base planner and IK); split out of pick_planner.py by job,
+unchanged.
+
+May import planner, robots and scenes; never mujoco or rerun.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+
+from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from picksim.planner.pick.base_footprint import WholeBodyChecker
+from picksim.planner.pick.stance import (
+    ARM_WEIGHT,
+    Stance,
+    StanceFailure,
+    check_candidate,
+    find_stance,
+    find_stay_stance,
+    pregrasp_and_contact,
+)
+from picksim.robots.robot import HOME_ARM_Q
+from picksim.scenes.model import Fruit
+
+WIDE_IK_SOLVES = 3000
+"""Budget of the wide stance search (batched IK solves) when the usual candidates fail. From
+the start pose, all fruit hanging, 600 vs 3000: stances for 14 vs 16 fruit of shelf seed 1002
+(7.3 vs 8.0 s over its 16 fruit), 13 vs 14 of shelf 1009 (10.2 vs 9.5 s), 13 vs 14 of trellis
+1003 (14.0 vs 14.8 s): the oracle's rarer basins (its random arm seeds, level 4) come after
+~1500-2000 solves."""
+
+
+class StanceTests(NamedTuple):
+    """What a stance for one fruit must pass (`check_candidate`'s arguments), the robot at the
+    configuration it starts from."""
+
+    checker: WholeBodyChecker
+    drive: Callable[[np.ndarray], str]
+    arm: Callable[[np.ndarray], str]
+    line: Callable[[np.ndarray], str]
+
+
+class StanceSearch:
+    """The stance side of `PickPlanner` (see the module docstring)."""
+
+    def _stance_tests(self, fruit: Fruit, q: np.ndarray, hanging: list[Fruit]) -> StanceTests:
+        """The whole-body checker (target excluded) and the drive, arm and approach-line tests
+        every stance for `fruit` must pass, the robot at q."""
+        drive_checker = self.whole_body_checker(hanging, None)
+
+        def drive_check(stance_q: np.ndarray) -> str:
+            plan = self.base.plan(q, stance_q[:3], drive_checker)
+            self._base_plans[tuple(np.round(stance_q[:3], 9))] = plan
+            if not plan.solved:
+                return plan.reason
+            return self._pregrasp_reach(stance_q, hanging)
+
+        def arm_check(stance_q: np.ndarray) -> str:
+            # The target fruit is an obstacle here: the arm moves to the pre-grasp with the
+            # target in the way (only the approach from there may touch it).
+            if not self.chassis_clear(stance_q):
+                return "arm touches the base or its bin"
+            if not drive_checker.valid(stance_q[None])[0]:
+                return "arm touches the target fruit"
+            return ""
+
+        def line_check(line: np.ndarray) -> str:
+            # the episode checks the approach against the robot's own boxes too (the arm
+            # checker); an arm reaching back past its bin (a stance where the base stays)
+            # found lines that the whole-body test passed and that check failed
+            arm = line[:, self.robot.arm_slice]
+            ok = self._chassis_checker().edges_valid(arm[:-1], arm[1:], DEFAULT_EDGE_RESOLUTION_RAD)
+            return "" if np.all(ok) else "touches the base or its bin"
+
+        return StanceTests(self.whole_body_checker(hanging, fruit), drive_check, arm_check,
+                           line_check)  # fmt: skip
+
+    def _find(self, fruit: Fruit, q: np.ndarray, tests: StanceTests, rng: np.random.Generator,
+              drive_check=None, max_candidates: int = 40) -> Stance | StanceFailure:  # fmt: skip
+        return find_stance(
+            self.ik, np.array(fruit.pos), fruit.radius, q, tests.checker, self.base.base_ok, rng,
+            self.base.distance_field(q[:2]), drive_check, tests.arm, max_candidates, tests.line,
+        )  # fmt: skip
+
+    def _stay(self, fruit: Fruit, q: np.ndarray, tests: StanceTests, rng: np.random.Generator,
+              drive_check=None) -> Stance | StanceFailure:  # fmt: skip
+        return find_stay_stance(
+            self.ik, np.array(fruit.pos), fruit.radius, q, tests.checker, self.base.base_ok, rng,
+            drive_check, tests.arm, tests.line,
+        )  # fmt: skip
+
+    def stay_stance(
+        self,
+        fruit: Fruit,
+        q: np.ndarray,
+        hanging: list[Fruit],
+        rng: np.random.Generator,
+        drive: bool = True,
+    ) -> Stance | StanceFailure:
+        """A stance with the base at q's pose (`find_stay_stance`); `drive=False` skips the
+        drive test (the base plan and the arm's path from home: the visit plan's cheap
+        question "could fruit share this stance?")."""
+        tests = self._stance_tests(fruit, q, hanging)
+        return self._stay(fruit, q, tests, rng, tests.drive if drive else None)
+
+    def plan_stance(self, fruit: Fruit, q: np.ndarray, hanging: list[Fruit],
+                    rng: np.random.Generator, partner: Fruit | None = None,
+                    max_candidates: int = 40) -> Stance | StanceFailure:  # fmt: skip
+        """A stance for the visit plan: every test but the drive (the base plan and the arm's
+        path from home are checked when its fruit comes up, from where the robot is then);
+        with a `partner`, only a stance from which the arm reaches the partner as well."""
+        arm = self.robot.arm_slice
+
+        def shares(stance_q: np.ndarray) -> str:
+            if partner is None:
+                return ""
+            base_q = np.asarray(stance_q, dtype=float).copy()
+            base_q[arm] = self.home
+            found = self.stay_stance(partner, base_q, hanging, rng, drive=False)
+            return "" if isinstance(found, Stance) else f"{partner.name} out of the arm's reach"
+
+        tests = self._stance_tests(fruit, q, hanging)
+        return self._find(fruit, q, tests, rng, shares, max_candidates)
+
+    def stance(
+        self,
+        fruit: Fruit,
+        q: np.ndarray,
+        hanging: list[Fruit],
+        rng: np.random.Generator,
+        planned: Stance | None = None,
+    ) -> Stance | StanceFailure:
+        """Where to stand to pick `fruit`, the robot at q: the base where it is, if the arm
+        reaches the fruit from there; else `planned` (the visit plan's), if it still passes
+        every test; else the search (`find_stance`, then the wide search)."""
+        t0 = time.perf_counter()
+        tests = self._stance_tests(fruit, q, hanging)
+        self._base_plans = {}
+        out = self._stay(fruit, q, tests, rng, tests.drive)
+        if not isinstance(out, Stance) and planned is not None:
+            line, _ = check_candidate(
+                self.ik, planned.q_pregrasp, planned.contact_point, planned.axis, tests.checker,
+                self.base.base_ok, tests.drive, tests.arm, tests.line,
+            )  # fmt: skip
+            if line is not None:
+                out = dataclasses.replace(planned, approach=line)
+        if not isinstance(out, Stance):
+            out = self._find(fruit, q, tests, rng, tests.drive)
+        if isinstance(out, StanceFailure) and WIDE_IK_SOLVES > 0:
+            out = self._wide_stance(fruit, q, hanging, out, tests)
+        self.timer.add("stance", time.perf_counter() - t0)
+        return out
+
+    def _pregrasp_reach(self, stance_q: np.ndarray, hanging: list[Fruit]) -> str:
+        """Why the arm, folded at home over the stance's base pose, has no path to the stance's
+        pre-grasp ("" if it has one): the motion the episode runs once the base is there (every
+        fruit, the target too, an obstacle). An IK solution can sit in a pocket of the free
+        space that the arm cannot enter from home with the base held there."""
+        start = np.asarray(stance_q, dtype=float).copy()
+        arm = self.robot.arm_slice
+        start[arm] = self.home
+        plan = self.arm_path(start, stance_q[arm], hanging, None)
+        if plan.solved:
+            return ""
+        return f"no arm path from home to the pre-grasp ({plan.status.value})"
+
+    def _wide_stance(self, fruit, q, hanging, failure, tests: StanceTests):
+        """When the usual candidates all fail: the reachability oracle's search (approach axes
+        over the whole sphere, base seeds on rings, more arm seeds; batched IK and exact
+        pruning) with the hanging fruit as obstacles, from where the robot is, on a budget
+        of WIDE_IK_SOLVES; its stance is judged again by the same tests (`check_candidate`)."""
+        from picksim.planner.pick.reach_oracle import ReachOracle  # it builds on this module
+
+        wide = ReachOracle(self.robot, self.scene, self.seed, self, WIDE_IK_SOLVES, hanging, q)
+        found = wide.reach(fruit)
+        tried = failure.candidates_tried + int(found.why.get("candidates", 0))
+        if not found.reachable:
+            return StanceFailure(failure.reason, tried, failure.ik_failures)
+        pos = np.asarray(fruit.pos, dtype=float)
+        _, contact = pregrasp_and_contact(pos, fruit.radius, found.axis)
+        line, why = check_candidate(
+            self.ik, found.q, contact, found.axis, tests.checker, self.base.base_ok, tests.drive,
+            tests.arm, tests.line,
+        )  # fmt: skip
+        if line is None:  # the oracle's tests, plus the arm path from home (`drive_check`)
+            return StanceFailure(f"wide search: {why}", tried, failure.ik_failures)
+        arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - HOME_ARM_Q))
+        return Stance(found.q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)
