@@ -184,12 +184,8 @@ class BasePlanner:
         return None
 
     def _nearest_free_cell(self, xy: np.ndarray) -> np.ndarray | None:
-        cell = self.grid.world_to_cell(xy[None])[0]
-        cand = cell + _offsets_nearest_first(int(np.ceil(ESCAPE_RADIUS_M / self.grid.resolution)))
-        ok = self.grid.contains(cand)
-        cand = cand[ok]
-        free = ~self.grid.blocked[tuple(cand.T)]
-        return cand[free][0] if free.any() else None
+        free = self._free_cells_near(xy, self.grid)
+        return free[0] if len(free) else None
 
     def _configs(self, q: np.ndarray, xy: np.ndarray, yaw0: float, yaw1: float) -> np.ndarray:
         """Whole-body configurations along a base polyline, arm at home. The yaw is held on the
