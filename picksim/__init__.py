@@ -52,10 +52,11 @@ def generate_scene(generator: str, seed: int = 0) -> Scene:
 
 
 def planners() -> list[str]:
-    """The arm planners an episode can use, by name (`picksim.planner.registry`)."""
-    from picksim.planner.registry import PLANNERS
+    """The arm planners an episode can use, by name: built-ins, then plugins
+    (`picksim.planner.registry`)."""
+    from picksim.planner.registry import planner_names
 
-    return list(PLANNERS)
+    return planner_names()
 
 
 @dataclass(frozen=True)
@@ -75,12 +76,13 @@ def run_episode(
     sway_m: float = 0.0,
     recording: str | Path | None = None,
     order: str | None = None,
+    robot: str = "ur5",
 ) -> EpisodeResult:
     """Run one picking episode in MuJoCo: every ripe fruit (or the first `fruits` by name) is
     tried; the same arguments give the same metrics. `scene` is a Scene, a generator name or
     a scene .json path; `planner_options` go to the arm planner (e.g. {"step": 0.2});
     `order` is the visiting order (planner.pick.order: "nearest", "two-opt", "de", "exact";
-    default exact).
+    default exact); `robot` is a built-in robot (`ur3`, `ur5`, `ur10`) or a robot .json file.
     Bad input (unknown planner or option, a start pose in collision, a bad scene) raises
     picksim.sim.errors.InputError, SceneError or ValueError, with a one-line message."""
     from picksim.planner.pick.order import DEFAULT_ORDER
@@ -92,7 +94,7 @@ def run_episode(
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
     metrics = run_pick(scene, seed, planner, fruits, sway_m, path,
-                       planner_options=planner_options, order=order)  # fmt: skip
+                       planner_options=planner_options, order=order, robot=robot)  # fmt: skip
     return EpisodeResult(metrics, path)
 
 

@@ -13,6 +13,40 @@ Measured on the public MBM scenarios (scripts/bench_mbm.py): `astar` solves 1 of
 
 `make_planner(name, **options)` builds one; an option goes to every stage whose options have a
 field of that name (e.g. step=0.2 to the search, generations=10 to DE); unknown ones are an error.
+
+Plugins. Other installed distributions add planners through the entry-point group
+`picksim.planners` (`planner.plugins`): `name = "module:factory"`, `factory(**options)` returns
+a Planner. `planner_names`, `make_planner`, `--planner` of `picksim run` / `eval` / `mbm-bench`
+and `picksim planners` (`catalog`) see them beside the built-ins (PLANNERS holds only those):
+- a plugin named like a built-in is "shadowed": the built-in wins and `catalog` lists the
+  plugin as shadowed, with the reason; of two plugins with one name, the first distribution on
+  sys.path wins the same way;
+- a plugin that fails to import, or whose factory raises or returns no planner when built with
+  no options, is "broken": `catalog` lists it with a one-line reason, and naming it is a
+  one-line ValueError (`planner_error`; exit 2 on the command line); built-ins never load it;
+- no plugin module is imported until it is listed or named; each process (evaluation workers
+  too) reads the metadata itself, once, so workers resolve the same names.
+A planner's description is the first line of its factory's docstring (else its class's).
+
+The protocol (`planner.arm.problem`). `plan(problem)` receives a PlanProblem:
+- `checker` (`planner.collision.validity.ValidityChecker`): `dof`, `lower`/`upper` limits and
+  batched calls: `valid(qs (N, dof)) -> (N,) bool`, `edges_valid(a, b (N, dof), resolution)`
+  (each straight segment sampled at `resolution`, max-norm), `clearance(qs) -> (N,) m`. Ask for
+  many configurations or edges per call; a call per configuration is what makes planners slow;
+- `start` (dof,) and `goals` (G, dof): reaching any one goal solves the query;
+- `resolution` (rad, 0.005 by default): the returned path must pass
+  `path.path_valid(checker, waypoints, resolution)`; the episode re-checks it, MuJoCo then judges
+  the motion. Check edges at this step, or re-check the path before returning it;
+- `budget`: `max_expansions` is the work allowed (expansions, iterations: the planner's unit),
+  so an outcome never depends on machine load; `max_seconds` is only a safety net;
+- `options`: per-query overrides by option name (an unknown one is BAD_INPUT);
+- `seed`, `rng()`: the only randomness (same seed, same path).
+It returns a PlanResult: `status` SOLVED, NO_PATH (proven only: a sampler cannot prove it, it
+runs out of budget), BUDGET_EXHAUSTED or BAD_INPUT (`input_reason`, `query_options`), `waypoints`
+(K, dof) from the start to the goal reached (empty unless solved), a one-line `reason`, and
+`stats` (PlanStats: `configs_checked` counted with CountingChecker, seconds and lengths per
+stage); it never raises for a bad query. `scripts/example_planner.py` is a small planner that
+keeps all of this, with the pyproject lines that package it as a plugin.
 """
 
 from __future__ import annotations
@@ -20,6 +54,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from picksim.planner.arm.hybrid_search import HybridOptions, HybridSearch
@@ -37,6 +72,7 @@ from picksim.planner.arm.problem import (
     with_overrides,
 )
 from picksim.planner.arm.rrt_connect import RRTConnect, RRTOptions
+from picksim.planner.plugins import Plugin, PluginError, build, discover, load
 from picksim.planner.smoothing.de_refine import DEOptions, DERefiner
 from picksim.planner.smoothing.shortcut import ShortcutOptions, Shortcutter
 from picksim.planner.smoothing.tighten import Tightener, TightenOptions
@@ -160,10 +196,12 @@ def _pick(kind: type, options: dict[str, Any]) -> Any:
 
 
 def _astar(**options: Any) -> Planner:
+    """Classic lattice A* (0.4 rad): axis moves, optimal (w = 1), eager checks, one way."""
     return LatticeAStar(dataclasses.replace(CLASSIC, **options), "astar")
 
 
 def _improved(**options: Any) -> Planner:
+    """Lazy, weighted (w = 3), bidirectional lattice A* with diagonal moves and shots."""
     return LatticeAStar(LatticeOptions(**options), "improved-astar")
 
 
@@ -177,6 +215,7 @@ same median time)."""
 
 
 def _de_astar(**options: Any) -> Planner:
+    """improved-astar (RRT-Connect where it stalls), shortcut, DE, tightening (default)."""
     kinds = (HybridOptions, ShortcutOptions, DEOptions, TightenOptions)
     reason = unknown_options(options, *(k() for k in kinds))
     if reason:
@@ -187,10 +226,12 @@ def _de_astar(**options: Any) -> Planner:
 
 
 def _rrt(**options: Any) -> Planner:
+    """Our RRT-Connect alone, on the batched checker (de-astar's fallback stage)."""
     return RRTConnect(RRTOptions(**options))
 
 
 def _ompl(**options: Any) -> Planner:
+    """OMPL RRTConnect + simplifyMax (the `baselines` extra)."""
     from picksim.planner.arm.ompl_rrtconnect import OmplOptions, OmplRRTConnect
 
     return OmplRRTConnect(OmplOptions(**options))
@@ -210,11 +251,92 @@ except ImportError:
     pass
 
 
+BUILT_IN = "built-in"
+
+
+def _plugins() -> dict[str, Plugin]:
+    """The plugin that each name not taken by a built-in means (the first one on sys.path)."""
+    out: dict[str, Plugin] = {}
+    for p in discover():
+        if p.name not in PLANNERS:
+            out.setdefault(p.name, p)
+    return out
+
+
+def planner_names() -> list[str]:
+    """Every name `make_planner` may accept: the built-ins, then the plugins' (none imported)."""
+    return [*PLANNERS, *sorted(_plugins())]
+
+
 def make_planner(name: str, **options: Any) -> Planner:
-    """The planner registered as `name`, built with `options` (ValueError if either is wrong)."""
-    if name not in PLANNERS:
-        raise ValueError(f"unknown planner {name!r} (known: {', '.join(PLANNERS)})")
+    """The planner registered as `name`, built with `options` (ValueError if either is wrong,
+    or if `name` is a plugin that cannot be imported or built: one line saying why)."""
+    if name in PLANNERS:
+        try:
+            return PLANNERS[name](**options)
+        except TypeError as exc:
+            raise ValueError(f"planner {name!r}: {exc}") from None
+    plugin = _plugins().get(name)
+    if plugin is None:
+        raise ValueError(f"unknown planner {name!r} (known: {', '.join(planner_names())})")
+    what = f"planner {name!r} (plugin of {plugin.origin})"
     try:
-        return PLANNERS[name](**options)
-    except TypeError as exc:
-        raise ValueError(f"planner {name!r}: {exc}") from None
+        load(plugin)
+    except PluginError as exc:
+        raise ValueError(f"{what} is broken: {exc}") from None
+    try:
+        return build(plugin, options)
+    except PluginError as exc:  # with options given, they may be what is wrong
+        raise ValueError(f"{what} {'failed' if options else 'is broken'}: {exc}") from None
+
+
+def planner_error(name: str) -> str:
+    """Why `name` cannot be used ("" if it can): unknown, or a plugin that fails to import or to
+    build with no options (that plugin is imported; built-ins are not built)."""
+    if name in PLANNERS:
+        return ""
+    try:
+        make_planner(name)
+    except ValueError as exc:
+        return str(exc)
+    return ""
+
+
+@dataclass(frozen=True)
+class PlannerInfo:
+    """One line of `picksim planners`: `status` is "ok", "broken" or "shadowed" (`reason`)."""
+
+    name: str
+    origin: str
+    description: str
+    status: str = "ok"
+    reason: str = ""
+
+
+def describe(obj: Any, *more: Any) -> str:
+    """The first docstring line of the first of `obj`, `more` that has one ("" if none)."""
+    for o in (obj, *more):
+        doc = (getattr(o, "__doc__", None) or "").strip()
+        if doc:
+            return doc.splitlines()[0].strip()
+    return ""
+
+
+def catalog() -> list[PlannerInfo]:
+    """Every planner, built-ins first, then every plugin by name: usable ones built once with no
+    options (to test them and read their description), clashing ones reported, not loaded."""
+    out = [PlannerInfo(n, BUILT_IN, describe(f)) for n, f in PLANNERS.items()]
+    usable = _plugins()
+    for p in sorted(discover(), key=lambda p: p.name):
+        if usable.get(p.name) != p:
+            by = "the built-in" if p.name in PLANNERS else f"the plugin of {usable[p.name].origin}"
+            why = f"name taken by {by}; this plugin is not used"
+            out.append(PlannerInfo(p.name, p.origin, "", "shadowed", why))
+            continue
+        try:
+            planner = build(p, {})
+        except PluginError as exc:
+            out.append(PlannerInfo(p.name, p.origin, "", "broken", str(exc)))
+            continue
+        out.append(PlannerInfo(p.name, p.origin, describe(load(p), type(planner))))
+    return out

@@ -1,8 +1,9 @@
 """Joint limits of the mobile manipulator, in one place: position, velocity, acceleration, effort.
 
-Arm position, velocity and effort limits come from the UR5 URDF (example-robot-data). The URDF has
-no acceleration limits; the values below are the conservative figures commonly used for UR5
-motion planning. Base limits describe a slow, safe mobile platform.
+Arm position, velocity and effort limits come from the arm's URDF (example-robot-data's for the
+UR arms), with the overrides of its description; acceleration limits from the description
+(`arm_description.UR_ACCELERATION` for the UR arms: URDFs have none). Base limits describe a
+slow, safe mobile platform.
 """
 
 from __future__ import annotations
@@ -18,10 +19,6 @@ BASE_POSITION_RANGE_M = 100.0
 BASE_VELOCITY = (0.5, 0.5, 1.0)  # m/s, m/s, rad/s
 BASE_ACCELERATION = (0.5, 0.5, 1.0)  # m/s^2, m/s^2, rad/s^2
 BASE_EFFORT = (800.0, 800.0, 300.0)  # N, N, N m
-ARM_ACCELERATION = (5.0, 5.0, 5.0, 6.0, 6.0, 6.0)  # rad/s^2
-"""Shoulder and elbow: 5 rad/s^2, the value of Universal Robots' own MoveIt configuration
-(ur_moveit_config joint_limits.yaml: "chosen conservatively"; the robot itself limits torques,
-not accelerations); was 3. Wrists: 6."""
 
 
 @dataclass(frozen=True)

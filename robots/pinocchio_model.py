@@ -1,4 +1,4 @@
-"""The mobile manipulator as ONE Pinocchio model: planar base (x, y, yaw) + UR5 + suction tool.
+"""The mobile manipulator as ONE Pinocchio model: planar base (x, y, yaw) + 6-DoF arm + suction cup.
 
 This model is the single description of the robot's kinematics, inertia and collision geometry:
 the MuJoCo builder (`robots.mujoco_builder`) walks it to create bodies, joints and geoms, so the
@@ -12,15 +12,14 @@ import numpy as np
 import pinocchio as pin
 
 from picksim.robots import parts
+from picksim.robots.arm_description import UR_ACCELERATION, ArmDescription
 from picksim.robots.limits import (
-    ARM_ACCELERATION,
     BASE_ACCELERATION,
     BASE_EFFORT,
     BASE_JOINTS,
     BASE_POSITION_RANGE_M,
     BASE_VELOCITY,
 )
-from picksim.robots.ur5_source import share_dir, ur5_urdf
 
 BASE_FRAME = "mobile_base"
 TOOL_FRAME = "tool"
@@ -93,21 +92,43 @@ def _base_model() -> tuple[pin.Model, pin.GeometryModel, int]:
     return model, geom_model, base_frame
 
 
-def _ur5_model() -> tuple[pin.Model, pin.GeometryModel]:
-    urdf = str(ur5_urdf())
+def _arm_model(arm: ArmDescription) -> tuple[pin.Model, pin.GeometryModel]:
+    """The arm's URDF, with its limit overrides; the geometries the tool replaces removed."""
+    urdf = str(arm.urdf)
     model = pin.buildModelFromUrdf(urdf)
-    geom_model = pin.buildGeomFromUrdf(model, urdf, pin.COLLISION, package_dirs=[str(share_dir())])
-    # ee_link carries a 1 cm placeholder box; the suction tool replaces it.
+    dirs = [str(d) for d in arm.package_dirs]
+    geom_model = pin.buildGeomFromUrdf(model, urdf, pin.COLLISION, package_dirs=dirs)
+    if (
+        model.nq != 6
+        or model.nv != 6
+        or any(model.joints[j].nq != 1 for j in range(1, model.njoints))
+    ):
+        raise ArmModelError(
+            f"{arm.name}: the URDF must have 6 one-DoF joints, has {model.names[1:]}"
+        )
+    if not model.existFrame(arm.flange):
+        raise ArmModelError(
+            f"{arm.name}: the URDF has no frame {arm.flange!r} to mount the tool on"
+        )
+    for key, target in (("lower", "lowerPositionLimit"), ("upper", "upperPositionLimit"),
+                        ("velocity", "velocityLimit"), ("effort", "effortLimit")):  # fmt: skip
+        if key in arm.limits:
+            setattr(model, target, np.array(arm.limits[key], dtype=float))
+    # e.g. the UR ee_link carries a 1 cm placeholder box; the suction tool replaces it.
     for obj in list(geom_model.geometryObjects):
-        if obj.name.startswith("ee_link"):
+        if obj.name.startswith(arm.drop_geoms):
             geom_model.removeGeometryObject(obj.name)
     return model, geom_model
 
 
-def _add_tool(model: pin.Model, geom_model: pin.GeometryModel) -> None:
-    tool0 = model.frames[model.getFrameId("tool0")]
+class ArmModelError(ValueError):
+    """An arm description whose URDF picksim cannot mount (one line)."""
+
+
+def _add_tool(model: pin.Model, geom_model: pin.GeometryModel, flange: str) -> None:
+    tool0 = model.frames[model.getFrameId(flange)]
     joint = tool0.parentJoint
-    tool_frame = model.addBodyFrame(TOOL_FRAME, joint, tool0.placement, model.getFrameId("tool0"))
+    tool_frame = model.addBodyFrame(TOOL_FRAME, joint, tool0.placement, model.getFrameId(flange))
     length = 2 * parts.TOOL_GEOMS[0].size[1]
     radius = parts.TOOL_GEOMS[0].size[0]
     inertia_local = (
@@ -122,17 +143,18 @@ def _add_tool(model: pin.Model, geom_model: pin.GeometryModel) -> None:
     _add_part_geoms(geom_model, model, tool_frame, parts.TOOL_GEOMS)
 
 
-def build_pinocchio_model() -> tuple[pin.Model, pin.GeometryModel]:
-    """The whole robot: joints base_x, base_y, base_yaw, then the six UR5 joints."""
+def build_pinocchio_model(arm: ArmDescription) -> tuple[pin.Model, pin.GeometryModel]:
+    """The whole robot: joints base_x, base_y, base_yaw, then the arm's six joints."""
     base, base_geom, base_frame = _base_model()
-    ur5, ur5_geom = _ur5_model()
-    mount = pin.SE3(np.eye(3), np.array(parts.ARM_MOUNT))
-    model, geom_model = pin.appendModel(base, ur5, base_geom, ur5_geom, base_frame, mount)
-    _add_tool(model, geom_model)
+    arm_model, arm_geom = _arm_model(arm)
+    mount = pin.SE3(pin.rpy.rpyToMatrix(*arm.mount_rpy), np.array(arm.mount_xyz))
+    model, geom_model = pin.appendModel(base, arm_model, base_geom, arm_geom, base_frame, mount)
+    _add_tool(model, geom_model, arm.flange)
     model.name = "picksim_mobile_manipulator"
     return model, geom_model
 
 
-def acceleration_limits() -> np.ndarray:
-    """Acceleration limits in model joint order (the URDF has none)."""
-    return np.array(BASE_ACCELERATION + ARM_ACCELERATION, dtype=float)
+def acceleration_limits(arm: ArmDescription) -> np.ndarray:
+    """Acceleration limits in model joint order (URDFs have none: the arm description's, else
+    the UR figures)."""
+    return np.array(BASE_ACCELERATION + arm.limits.get("acceleration", UR_ACCELERATION), float)

@@ -3,39 +3,52 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from picksim.robots.limits import BASE_JOINTS, JointLimits
-from picksim.robots.pinocchio_model import TCP_FRAME, acceleration_limits, build_pinocchio_model
-from picksim.robots.srdf import disabled_collision_pairs
-from picksim.robots.ur5_source import UR5_JOINTS, ur5_srdf
-
-HOME_ARM_Q = np.array([0.0, -2.2, 2.3, -1.67, -1.5708, 0.0])
-"""The folded arm pose the robot starts and drives in: tool over the base, inside its footprint."""
-
-
-MOUNT_PAIRS: tuple[tuple[str, str], ...] = (
-    ("mobile_base", "shoulder_link"),
-    ("wrist_2_link", "tool"),
+from picksim.robots.arm_description import (
+    DEFAULT_ROBOT,
+    ArmDescription,
+    builtin_arm,
+    resolve_arm,
 )
-"""Pairs adjacent through a fixed joint, which inherit the adjacency: the shoulder turns on the
-UR5 base bolted to the pedestal (MuJoCo's parent filter skips the pair already: welded bodies
-count as one), and the tool is bolted to wrist 3, which turns on wrist 2 (the SRDF disables
-wrist_2/wrist_3; the tool sits on the far side of the flange)."""
+from picksim.robots.hull_excess import hull_excess
+from picksim.robots.limits import BASE_JOINTS, JointLimits
+from picksim.robots.pinocchio_model import (
+    BASE_FRAME,
+    TCP_FRAME,
+    TOOL_FRAME,
+    acceleration_limits,
+    build_pinocchio_model,
+)
+from picksim.robots.sphere_model import SphereModel, load_sphere_model
+from picksim.robots.srdf import disabled_collision_pairs
+
+HOME_ARM_Q = np.array(builtin_arm(DEFAULT_ROBOT).home_q)
+"""The UR5's folded home pose (every robot has its own: `Robot.home_arm_q`)."""
 
 
 @dataclass(frozen=True)
 class Robot:
-    """Kinematics, limits and collision description of the base + UR5 + suction tool."""
+    """Kinematics, limits and collision description of the base + arm + suction tool."""
 
     model: pin.Model
     geom_model: pin.GeometryModel
     limits: JointLimits
     disabled_pairs: tuple[tuple[str, str], ...]
     tcp_frame_id: int
+    arm: ArmDescription
+    home_arm_q: np.ndarray
+    """The folded arm pose the robot starts and drives in: tool over the base."""
+    reach_arm_q: np.ndarray
+    """An open-elbow pose reaching ahead of the base: the stance IK's first seed."""
+
+    @property
+    def name(self) -> str:
+        return self.arm.name
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -53,9 +66,19 @@ class Robot:
     def base_slice(self) -> slice:
         return slice(0, len(BASE_JOINTS))
 
+    @cached_property
+    def spheres(self) -> SphereModel:
+        """The planning sphere model of this robot (shipped, cached, or fitted on first use)."""
+        return load_sphere_model(self.arm)
+
+    @cached_property
+    def hull_excess(self) -> dict[str, float]:
+        """Link -> how far its convex hull (what MuJoCo collides) reaches past its spheres."""
+        return hull_excess(self.arm, self.spheres)
+
     def configuration(self, x: float, y: float, yaw: float, arm: np.ndarray | None = None):
         """Full joint vector from a base pose and an arm configuration (home by default)."""
-        arm_q = HOME_ARM_Q if arm is None else np.asarray(arm, dtype=float)
+        arm_q = self.home_arm_q if arm is None else np.asarray(arm, dtype=float)
         return np.concatenate([[x, y, yaw], arm_q])
 
     def tcp_pose(self, q: np.ndarray, data: pin.Data | None = None) -> pin.SE3:
@@ -68,24 +91,53 @@ class Robot:
         return self.model.getFrameId(name)
 
 
+def mount_pairs(model: pin.Model) -> tuple[tuple[str, str], ...]:
+    """Pairs adjacent through a fixed joint, which inherit the adjacency: the first arm link
+    turns on the arm base bolted to the pedestal (MuJoCo's parent filter skips the pair already:
+    welded bodies count as one), and the tool is bolted to the last link, which turns on the
+    one before (e.g. the UR SRDF disables wrist_2/wrist_3; the tool sits past the flange)."""
+    first, last = len(BASE_JOINTS) + 1, model.njoints - 1
+
+    def body(joint: int) -> str:
+        return next(f.name for f in model.frames if f.type == pin.BODY and f.parentJoint == joint)
+
+    return ((BASE_FRAME, body(first)), (body(last - 1), TOOL_FRAME))
+
+
 @cache
-def load_robot() -> Robot:
-    """Build (once per process) the robot from example-robot-data's UR5 and picksim's parts."""
-    model, geom_model = build_pinocchio_model()
+def _load(arm_key: str) -> Robot:
+    arm = resolve_arm(arm_key)
+    model, geom_model = build_pinocchio_model(arm)
     names = tuple(model.names[1:])
     limits = JointLimits(
         names=names,
         lower=model.lowerPositionLimit.copy(),
         upper=model.upperPositionLimit.copy(),
         velocity=model.velocityLimit.copy(),
-        acceleration=acceleration_limits(),
+        acceleration=acceleration_limits(arm),
         effort=model.effortLimit.copy(),
     )
-    assert names[: len(BASE_JOINTS)] == BASE_JOINTS and names[len(BASE_JOINTS) :] == UR5_JOINTS
+    assert names[: len(BASE_JOINTS)] == BASE_JOINTS
+    srdf_pairs = tuple(disabled_collision_pairs(arm.srdf)) if arm.srdf else ()
+    home, reach = np.array(arm.home_q), np.array(arm.reach_q)
+    home.setflags(write=False)
+    reach.setflags(write=False)
     return Robot(
         model=model,
         geom_model=geom_model,
         limits=limits,
-        disabled_pairs=tuple(disabled_collision_pairs(ur5_srdf())) + MOUNT_PAIRS,
+        disabled_pairs=srdf_pairs + mount_pairs(model),
         tcp_frame_id=model.getFrameId(TCP_FRAME),
+        arm=arm,
+        home_arm_q=home,
+        reach_arm_q=reach,
     )
+
+
+def load_robot(robot: str | Path = DEFAULT_ROBOT) -> Robot:
+    """Build (once per process and robot) a built-in robot (`ur3`, `ur5`, `ur10`) or one from
+    a robot file, on picksim's base with its suction tool. Raises RobotFileError /
+    ArmModelError (ValueErrors, one line) for a bad name or file."""
+    text = str(robot)
+    key = text if not text.endswith(".json") else str(Path(text).resolve())
+    return _load(key)

@@ -1,9 +1,12 @@
 """The settings of the sphere fit: one place, because the fit, its report and the input digest
-all read them, and a change of any of them must make `robots/data/spheres.json` stale."""
+all read them, and a change of any of them must make the shipped sphere files stale."""
 
 from __future__ import annotations
 
 from typing import Any
+
+from picksim.robots.arm_description import ArmDescription
+from picksim.robots.arm_meshes import arm_link_meshes
 
 SEED = 2
 CELL_M = 0.01  # no surface cell is wider than this
@@ -18,22 +21,16 @@ ROUND_DECIMALS = 6  # 1 um
 INTERIOR_GRID_POINTS = 6_000
 VOLUME_GRID_POINTS = 40_000
 SURFACE_SAMPLES = 20_000
-# Spheres asked for per link, chosen from a sweep of counts (more stopped paying in union volume);
-# a sphere left without cells is dropped, so a link may end up with fewer.
-SPHERE_COUNTS: dict[str, int] = {
-    "base_link": 5,  # a flat disc: spheres are loose on it whatever their number
-    "shoulder_link": 5,
-    "upper_arm_link": 8,
-    "forearm_link": 8,
-    "wrist_1_link": 4,
-    "wrist_2_link": 4,
-    "wrist_3_link": 3,
-    "mobile_base": 14,
-    "tool": 4,
-}
+PART_SPHERE_COUNTS: dict[str, int] = {"mobile_base": 14, "tool": 4}
+"""Spheres asked for on picksim's own parts (the arm's links: `ArmDescription.sphere_counts`)."""
 
 
-def fit_settings() -> dict[str, Any]:
+def sphere_counts(arm: ArmDescription) -> dict[str, int]:
+    """Spheres asked for per link: the arm's mesh links in URDF order, then the parts."""
+    return {link: arm.spheres_for(link) for link in arm_link_meshes(arm)} | PART_SPHERE_COUNTS
+
+
+def fit_settings(arm: ArmDescription) -> dict[str, Any]:
     """Every setting that changes the fitted spheres (the report-only sample sizes are not)."""
     return {
         "SEED": SEED,
@@ -47,5 +44,5 @@ def fit_settings() -> dict[str, Any]:
         "RADIUS_MARGIN_M": RADIUS_MARGIN_M,
         "ROUND_DECIMALS": ROUND_DECIMALS,
         "INTERIOR_GRID_POINTS": INTERIOR_GRID_POINTS,
-        "SPHERE_COUNTS": SPHERE_COUNTS,
+        "SPHERE_COUNTS": sphere_counts(arm),
     }

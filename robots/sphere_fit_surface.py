@@ -1,8 +1,9 @@
 """What the sphere fit covers: each link's surface, cut into small cells, and its solid.
 
-The 7 UR5 links use their STL collision meshes (example-robot-data; vertices in the link frame).
+The arm's links use their STL collision meshes (`arm_meshes`: placed in the link frame as the
+URDF says).
 `mobile_base` is the union of `parts.BASE_GEOMS` and `parts.bin_geoms()` in the `mobile_base`
-frame; `tool` is `parts.TOOL_GEOMS` in the UR5 `tool0` frame.
+frame; `tool` is `parts.TOOL_GEOMS` in the arm's flange frame.
 
 Each surface is cut into "cells", each given by corners whose convex hull contains that piece of
 the true surface (mesh triangles in `sphere_fit_mesh`, box and cylinder pieces in
@@ -18,6 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from picksim.robots.arm_description import ArmDescription
+from picksim.robots.arm_meshes import LinkMesh, arm_link_meshes
 from picksim.robots.parts import BASE_GEOMS, TOOL_GEOMS, PartGeom, bin_geoms
 from picksim.robots.sphere_fit_mesh import (
     bisect_triangles,
@@ -35,7 +38,6 @@ from picksim.robots.sphere_fit_primitives import (
 )
 from picksim.robots.sphere_fit_settings import CELL_M, INTERIOR_GRID_POINTS, VOLUME_GRID_POINTS
 from picksim.robots.stl import read_stl
-from picksim.robots.ur5_source import ur5_collision_mesh
 
 
 class LinkSurface(NamedTuple):
@@ -54,18 +56,33 @@ def link_geoms() -> dict[str, tuple[PartGeom, ...]]:
     return {"mobile_base": BASE_GEOMS + bin_geoms(), "tool": TOOL_GEOMS}
 
 
-def link_surface(link: str) -> LinkSurface:
-    """The surface of any link of the model."""
+def link_surface(link: str, arm: ArmDescription) -> LinkSurface:
+    """The surface of any link of the robot with `arm` on the base."""
     geoms = link_geoms()
     return (
-        primitive_surface(geoms[link]) if link in geoms else mesh_surface(ur5_collision_mesh(link))
+        primitive_surface(geoms[link])
+        if link in geoms
+        else mesh_surface(arm_link_meshes(arm)[link])
     )
 
 
-def mesh_surface(path: Path) -> LinkSurface:
-    """Cells of a closed STL mesh: its triangles, bisected down to `CELL_M`."""
-    vertices, faces = read_stl(path)
-    triangles = vertices[faces]
+def mesh_triangles(meshes: tuple[LinkMesh, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (v, 3) and triangles (t, 3, 3) of a link's meshes in the link frame."""
+    vertices, triangles = [], []
+    for mesh in meshes:
+        v, faces = read_stl(mesh.path)
+        if not mesh.is_identity():
+            v = (v * mesh.scale) @ mesh.placement[:3, :3].T + mesh.placement[:3, 3]
+        vertices.append(v)
+        triangles.append(v[faces])
+    return np.concatenate(vertices), np.concatenate(triangles)
+
+
+def mesh_surface(meshes: tuple[LinkMesh, ...] | Path) -> LinkSurface:
+    """Cells of a link's closed STL meshes (or one STL file): triangles bisected to `CELL_M`."""
+    if isinstance(meshes, Path):
+        meshes = (LinkMesh(meshes, np.eye(4), np.ones(3)),)
+    vertices, triangles = mesh_triangles(meshes)
     cells = bisect_triangles(triangles, CELL_M)
     points, inverse = np.unique(cells.reshape(-1, 3), axis=0, return_inverse=True)
     return LinkSurface(

@@ -1,10 +1,13 @@
 """Shared fixtures: the robot is built once per test session (it reads the UR5 from disk)."""
 
 import os
+import tempfile
 
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# Sphere models fitted for robot files go to a folder of this run, never the user's cache.
+os.environ["PICKSIM_CACHE"] = tempfile.mkdtemp(prefix="picksim-test-cache-")
 
 
 @pytest.fixture(scope="session")

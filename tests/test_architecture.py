@@ -18,7 +18,14 @@ MAY_IMPORT = {
     "planner.formats": {"scenes", "robots"},
     "planner.arm": {"scenes", "robots", "planner.budget", "planner.collision"},
     "planner.smoothing": {"scenes", "robots", "planner.budget", "planner.collision", "planner.arm"},
-    "planner.registry": {"planner.budget", "planner.collision", "planner.arm", "planner.smoothing"},
+    "planner.registry": {
+        "planner.budget",
+        "planner.collision",
+        "planner.arm",
+        "planner.smoothing",
+        "planner.plugins",
+    },
+    "planner.plugins": set(),  # entry points of other distributions: nothing of ours
     "planner.terrain": {
         "scenes",
         "planner.budget",
@@ -30,10 +37,19 @@ MAY_IMPORT = {
     "sim.top": {"scenes", "robots", "planner"},
     "sim.recording": {"scenes", "robots", "planner", "sim.top"},
     "sim.episode": {"scenes", "robots", "planner", "sim.top", "sim.recording"},
-    "sim.evaluation": {"scenes", "robots", "planner", "sim.top", "sim.recording", "sim.episode"},
+    "sim.render": {"scenes", "robots", "sim.top"},
+    "sim.evaluation": {
+        "scenes",
+        "robots",
+        "planner",
+        "sim.top",
+        "sim.recording",
+        "sim.episode",
+        "sim.render",
+    },
     "sim.cli": {"scenes", "robots", "planner", "sim"},
 }
-SIM_TOP = {"world", "errors", "provenance", "scene_source", "outputs"}
+SIM_TOP = {"world", "errors", "provenance", "scene_source", "robot_source", "outputs"}
 
 
 def unit(dotted: str) -> str:

@@ -24,7 +24,6 @@ from picksim.planner.collision.validity import ValidityChecker
 from picksim.planner.grid.astar import plan as grid_plan
 from picksim.planner.grid.occupancy import OccupancyGrid, floor_grid
 from picksim.robots import parts
-from picksim.robots.robot import HOME_ARM_Q
 from picksim.scenes.model import Scene
 
 GRID_RESOLUTION_M = 0.05
@@ -58,8 +57,10 @@ def _offsets_nearest_first(r: int) -> np.ndarray:
 
 
 class BasePlanner:
-    def __init__(self, scene: Scene, variant: str = "pruned") -> None:
+    def __init__(self, scene: Scene, home_arm_q: np.ndarray, variant: str = "pruned") -> None:
+        """`home_arm_q`: the folded arm pose the base drives with (the robot's)."""
         self.scene = scene
+        self.home_arm_q = np.asarray(home_arm_q, dtype=float)
         self.variant = variant
         radius = parts.footprint_radius() + FOOTPRINT_MARGIN_M
         self.grid: OccupancyGrid = floor_grid(scene, GRID_RESOLUTION_M, radius)
@@ -174,7 +175,7 @@ class BasePlanner:
         for at in range(0, len(free), CONNECT_TRIES):
             cells = free[at : at + CONNECT_TRIES]
             seg = np.tile(np.asarray(q, float), (2 * len(cells), 1))
-            seg[:, 3:] = HOME_ARM_Q
+            seg[:, 3:] = self.home_arm_q
             seg[:, 2] = yaw
             seg[0::2, :2] = xy
             seg[1::2, :2] = grid.cell_to_world(cells)
@@ -196,7 +197,7 @@ class BasePlanner:
             dyaw -= np.sign(yaw0 + dyaw) * 2 * np.pi
         out = np.tile(np.asarray(q, dtype=float), (len(xy), 1))
         out[:, :2] = xy
-        out[:, 3:] = HOME_ARM_Q
+        out[:, 3:] = self.home_arm_q
         if len(xy) <= 2:
             out[:, 2] = yaw0 + np.linspace(0.0, 1.0, len(xy)) * dyaw
             return out
@@ -238,7 +239,7 @@ class BasePlanner:
         fruit fell against the chassis): the checker's `escape_valid` (move away, never
         closer), or None when the start is valid (or the checker has no such rule)."""
         start = np.asarray(q, dtype=float).copy()
-        start[3:] = HOME_ARM_Q
+        start[3:] = self.home_arm_q
         if not hasattr(checker, "escape_valid") or checker.valid(start[None])[0]:
             return None
         return checker.escape_valid

@@ -32,8 +32,7 @@ from picksim.planner.pick.robot_body import (
 from picksim.planner.pick.stance_search import StanceSearch
 from picksim.planner.registry import make_planner
 from picksim.robots.ik import IKSolver
-from picksim.robots.robot import HOME_ARM_Q, Robot
-from picksim.robots.sphere_model import load_sphere_model
+from picksim.robots.robot import Robot
 from picksim.scenes.model import Fruit, Primitive, Scene
 
 ARM_PLAN_EXPANSIONS = 5000
@@ -106,14 +105,14 @@ class PickPlanner(StanceSearch):
         self.arm_planner = make_planner(arm_planner, **dict(arm_options or {}))
         self.seed = seed
         self.ik = IKSolver(robot)
-        self.spheres = load_sphere_model()
+        self.spheres = robot.spheres
         # Against obstacles the chassis is checked as a box (base_footprint), not as spheres.
         self._arm_spheres = {
             k: (self.spheres.centers[k], self.spheres.radii[k])
             for k in self.spheres.links
             if k != "mobile_base"
         }
-        self.base = BasePlanner(scene)
+        self.base = BasePlanner(scene, robot.home_arm_q)
         self.timer = StageTimer({})
         # A ground bin is planned around as its whole box (conservative: the arm never enters).
         self._bins = [
@@ -169,7 +168,9 @@ class PickPlanner(StanceSearch):
         return WholeBodyChecker(
             AllOf(
                 SphereChecker.from_robot(self.robot, self._arm_spheres, world),
-                hull_pad_checker(self.robot, self._arm_spheres, world, None, None),
+                hull_pad_checker(
+                    self.robot, self._arm_spheres, world, None, None, OBSTACLE_MARGIN_M
+                ),
             ),
             FootprintChecker(
                 self.scene, [f for f in hanging if target is None or f.name != target.name]
@@ -211,6 +212,7 @@ class PickPlanner(StanceSearch):
                     [*self._obstacles(hanging, target), *chassis_primitives(full)],
                     arm,
                     full,
+                    OBSTACLE_MARGIN_M,
                 ),
             )
 
@@ -235,7 +237,12 @@ class PickPlanner(StanceSearch):
                 pedestal_checker(self.robot, self._arm_spheres, origin),
                 self_pad_checker(self.robot, self._arm_spheres, origin),
                 hull_pad_checker(
-                    self.robot, self._arm_spheres, chassis_primitives(origin), arm, origin
+                    self.robot,
+                    self._arm_spheres,
+                    chassis_primitives(origin),
+                    arm,
+                    origin,
+                    OBSTACLE_MARGIN_M,
                 ),
             )
         return self._chassis
@@ -338,4 +345,4 @@ class PickPlanner(StanceSearch):
 
     @property
     def home(self) -> np.ndarray:
-        return HOME_ARM_Q.copy()
+        return self.robot.home_arm_q.copy()

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from picksim.planner.collision.environment import BOX, CAPSULE, CYLINDER, SPHERE, Environment
-from picksim.planner.pick.stance import ARM_SEEDS, stance_candidates
+from picksim.planner.pick.stance import stance_candidates
 from picksim.scenes.model import Fruit
 
 AXIS_BEARINGS_DEG = tuple(np.arange(0.0, 360.0, 22.5))
@@ -97,13 +97,18 @@ def approach_axes(
 
 
 def oracle_candidates(
-    fruit: Fruit, start_xy: np.ndarray, travel, env: Environment, rng: np.random.Generator
+    fruit: Fruit,
+    start_xy: np.ndarray,
+    travel,
+    env: Environment,
+    rng: np.random.Generator,
+    seeds: tuple[np.ndarray, ...],
 ) -> Iterator[tuple]:
     """(level, bearing, tilt, axis, base seed (x, y, yaw), arm seed), most likely first."""
     pos = np.asarray(fruit.pos, dtype=float)
     for _, axis, xy, bearing in stance_candidates(pos, np.asarray(start_xy, dtype=float), travel):
         tilt = float(np.arcsin(np.clip(axis[2], -1.0, 1.0)))
-        for arm in ARM_SEEDS:
+        for arm in seeds:
             yield 0, float(bearing), tilt, axis, (xy[0], xy[1], float(bearing)), arm
     axes = approach_axes(fruit, start_xy, env)
     rest = tuple(
@@ -115,9 +120,9 @@ def oracle_candidates(
     )
     extra = [rng.uniform(-np.pi, np.pi, 6) for _ in range(EXTRA_ARM_SEEDS)]
     levels = (
-        (1, LEVEL_SEEDS[0], ARM_SEEDS),
-        (2, LEVEL_SEEDS[1], ARM_SEEDS),
-        (3, rest, ARM_SEEDS),
+        (1, LEVEL_SEEDS[0], seeds),
+        (2, LEVEL_SEEDS[1], seeds),
+        (3, rest, seeds),
         (4, EXTRA_SEED_BASES, extra),
     )
     for level, bases, arms in levels:

@@ -21,7 +21,8 @@ Search space, most likely first (levels), each candidate = approach axis x base 
    (BASE_SIDE_DEG) and yawed (BASE_YAW_DEG);
 4. EXTRA_ARM_SEEDS more arm seeds (uniform in +-pi, from a Generator seeded by scene seed and
    fruit name: a fruit's answer does not depend on which other fruit are asked about).
-Whole-body IK from each seed (ARM_SEEDS: the stance module's, then the extra ones) moves base and
+Whole-body IK from each seed (`stance.arm_seeds`: the robot's reach and home poses, then the
+extra ones) moves base and
 arm together; the seed only picks the basin. Work is counted, never timed: `max_ik_solves` whole-
 body IK solves per fruit; the answer says whether the search space was exhausted or the budget.
 
@@ -66,11 +67,12 @@ from picksim.planner.pick.cartesian import POINT_SPACING_M
 from picksim.planner.pick.pick_planner import PickPlanner
 from picksim.planner.pick.reach_candidates import oracle_candidates, point_distances
 from picksim.planner.pick.stance import (
+    arm_seeds,
     check_candidate,
     pregrasp_and_contact,
 )
 from picksim.robots.ik import IKTarget
-from picksim.robots.robot import HOME_ARM_Q, Robot
+from picksim.robots.robot import Robot
 from picksim.scenes.model import Fruit, Scene
 
 IK_MAX_ITERS = 40
@@ -248,7 +250,9 @@ class ReachOracle:
 
     # -- candidates --------------------------------------------------------------------------
     def _candidates(self, fruit: Fruit, rng: np.random.Generator) -> Iterator[tuple]:
-        return oracle_candidates(fruit, self.start[:2], self.travel, self.env, rng)
+        return oracle_candidates(
+            fruit, self.start[:2], self.travel, self.env, rng, arm_seeds(self.robot)
+        )
 
     def _seed_ok(self, base: tuple[float, float, float], pre: np.ndarray, st: _Search) -> bool:
         """A base seed worth an IK solve: on the floor, the folded robot's footprint free, the
@@ -369,7 +373,7 @@ class ReachOracle:
         idx = np.flatnonzero(solved)
         on_floor = np.array([self.planner.base.base_ok(q[:2]) for q in qs[idx]], dtype=bool)
         arrive = qs[idx].copy()
-        arrive[:, self.robot.arm_slice] = HOME_ARM_Q
+        arrive[:, self.robot.arm_slice] = self.robot.home_arm_q
         free = self.checker.valid(qs[idx]) if len(idx) else np.zeros(0, bool)
         folded = self.checker.valid(arrive) if len(idx) else np.zeros(0, bool)
         st.reasons[OFF_FLOOR] += int((~on_floor).sum())
@@ -442,8 +446,7 @@ class ReachOracle:
             made = made[clear]
         return [verified[r] for r in made]
 
-    @staticmethod
-    def _reachable(fruit: Fruit, found: tuple, st: _Search) -> FruitReach:
+    def _reachable(self, fruit: Fruit, found: tuple, st: _Search) -> FruitReach:
         (level, bearing, tilt, axis, *_), q = found
         return FruitReach(
             fruit.name,
@@ -457,7 +460,9 @@ class ReachOracle:
                     "bearing_deg": round(float(np.degrees(bearing)) % 360.0, 2),
                     "tilt_deg": round(float(np.degrees(tilt)), 2),
                     "q": [round(float(v), 6) for v in q],
-                    "arm_motion_rad": round(float(np.linalg.norm(q[3:] - HOME_ARM_Q)), 4),
+                    "arm_motion_rad": round(
+                        float(np.linalg.norm(q[3:] - self.robot.home_arm_q)), 4
+                    ),
                 },
                 "level": LEVEL_NAMES[level],
                 "axes_pruned": sum(st.pruned.values()),

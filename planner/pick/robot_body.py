@@ -7,9 +7,9 @@ showed (each with a test against MuJoCo as ground truth, tests/sim):
 - the pedestal under the arm, which the links mounted on it always overlap (shelf seed 500: the
   upper arm ran into it);
 - self pairs whose hulls reach past the spheres (the tool folded against the forearm: up to
-  16 mm), with the near link's spheres grown by SELF_PAD_M;
+  16 mm), with the near link's spheres grown by `self_pad`;
 - the upper arm and forearm, whose hulls bulge up to 30 mm past their spheres, grown by
-  HULL_PAD_M against the world.
+  `hull_pads` (18 mm on the UR5) against the world.
 
 May import planner, robots and scenes; never mujoco or rerun.
 """
@@ -25,26 +25,56 @@ from picksim.planner.collision.environment import environment_from_primitives
 from picksim.planner.collision.sphere_checker import SphereChecker
 from picksim.planner.collision.sphere_robot import sphere_robot_from_robot
 from picksim.robots import parts
+from picksim.robots.limits import BASE_JOINTS
 from picksim.robots.robot import Robot
 from picksim.scenes.model import Primitive
 
 CHASSIS_MARGIN_M = 0.01
-HULL_PADDED_LINKS = ("upper_arm_link", "forearm_link")
-HULL_PAD_M = 0.018
-"""The convex hulls of these links reach 30.5 and 29.7 mm past their spheres (hull faces
-sampled against the sphere model); the obstacle margin covers 15 mm of that."""
+HULL_SLACK_M = 0.0025
+"""Added to what the obstacle margin leaves of a link's hull excess (`Robot.hull_excess`),
+which is measured on samples of the hull."""
 SELF_PAD_M = 0.02
+"""Measured on the UR5: its hulls reach up to 16 mm past the spheres of the padded pairs in
+20,000 random poses; an arm whose hulls bulge more than the UR5's (SELF_PAD_REFERENCE_M) gets
+the difference on top."""
+SELF_PAD_REFERENCE_M = 0.0302
+"""The UR5's largest hull excess (forearm_link), which SELF_PAD_M was measured with."""
 PADDED_PAIRS = (
     ("tool", "forearm_link"),
     ("tool", "upper_arm_link"),
     ("wrist_2_link", "upper_arm_link"),
 )
-"""(grown, as is) link pairs checked with the first link's spheres grown by SELF_PAD_M."""
-MOUNT_LINKS = ("base_link", "shoulder_link")
-"""Links of the arm that sit on the pedestal."""
+"""(grown, as is) link pairs checked with the first link's spheres grown by the self pad (UR
+link names; pairs an arm does not have are skipped)."""
 
 Spheres = dict[str, tuple[np.ndarray, np.ndarray]]
 """Link name -> (centres (K, 3) in the link frame, radii (K,))."""
+
+
+def hull_pads(robot: Robot, obstacle_margin: float) -> dict[str, float]:
+    """Link -> how much its spheres grow against the world beyond `obstacle_margin`: what is
+    left of its hull excess, plus HULL_SLACK_M, rounded up to the mm (the UR5: upper arm and
+    forearm, 18 mm each); links the margin covers are absent."""
+    out = {}
+    for link, excess in robot.hull_excess.items():
+        if excess > obstacle_margin:
+            out[link] = float(np.ceil((excess - obstacle_margin + HULL_SLACK_M) * 1e3) / 1e3)
+    return out
+
+
+def self_pad(robot: Robot) -> float:
+    """How much the near link of each padded self pair grows."""
+    return SELF_PAD_M + max(0.0, max(robot.hull_excess.values()) - SELF_PAD_REFERENCE_M)
+
+
+def mount_links(robot: Robot) -> tuple[str, ...]:
+    """The arm's links that sit on the pedestal: those fixed to the base (the arm's own base,
+    e.g. the UR `base_link`) and the first moving link (the UR `shoulder_link`)."""
+    model, yaw_joint = robot.model, len(BASE_JOINTS)
+    links = list(robot.hull_excess)
+    on_base = [k for k in links if model.frames[robot.frame_id(k)].parentJoint == yaw_joint]
+    first = [k for k in links if model.frames[robot.frame_id(k)].parentJoint == yaw_joint + 1]
+    return tuple(on_base + first[:1])
 
 
 def _placed(g: parts.PartGeom, q: np.ndarray, margin: float) -> Primitive:
@@ -66,7 +96,7 @@ def chassis_primitives(q: np.ndarray) -> list[Primitive]:
 
 def pedestal_primitive(q: np.ndarray) -> Primitive:
     """The pedestal under the arm, grown by CHASSIS_MARGIN_M. The links mounted on it
-    (MOUNT_LINKS) always overlap it; it is checked against the others only."""
+    (`mount_links`) always overlap it; it is checked against the others only."""
     return _placed(parts.BASE_GEOMS[1], q, CHASSIS_MARGIN_M)
 
 
@@ -94,33 +124,35 @@ def hull_pad_checker(
     world: list[Primitive],
     active: np.ndarray | None,
     q: np.ndarray | None,
+    obstacle_margin: float,
 ) -> SphereChecker:
-    """The long links whose convex hulls bulge up to 30 mm past their spheres, between the
-    motors, where the mesh is concave: their spheres grown by HULL_PAD_M against `world`
-    (the scene's obstacles, grown by the obstacle margin already, and the robot's own chassis
-    and bin, grown by CHASSIS_MARGIN_M)."""
-    links = {k: (c, r + HULL_PAD_M) for k, (c, r) in spheres.items() if k in HULL_PADDED_LINKS}
+    """The links whose convex hulls bulge past their spheres by more than `obstacle_margin`
+    (the UR long links, by up to 30 mm between the motors, where the mesh is concave): their
+    spheres grown by `hull_pads` against `world` (the scene's obstacles, grown by the obstacle
+    margin already, and the robot's own chassis and bin, grown by CHASSIS_MARGIN_M)."""
+    pads = hull_pads(robot, obstacle_margin)
+    links = {k: (c, r + pads[k]) for k, (c, r) in spheres.items() if k in pads}
     return _links_checker(robot, links, active, q, world)
 
 
 def self_pad_checker(robot: Robot, spheres: Spheres, q: np.ndarray) -> SphereChecker:
     """The self pairs where MuJoCo's convex hulls reach past the spheres (the tool and the
     cup folded against the forearm or upper arm: up to 16 mm in 20,000 random poses), with
-    the near side's spheres grown by SELF_PAD_M, the arm joints active."""
+    the near side's spheres grown by `self_pad`, the arm joints active."""
     arm = np.arange(robot.nq)[robot.arm_slice]
-    named = {a for pair in PADDED_PAIRS for a in pair}
-    padded = {a for a, _ in PADDED_PAIRS}
+    pairs = [p for p in PADDED_PAIRS if p[0] in spheres and p[1] in spheres]
+    named = {a for pair in pairs for a in pair}
+    padded, pad = {a for a, _ in pairs}, self_pad(robot)
     table = {
-        k: (c, r + SELF_PAD_M) if k in padded else (c, r)
-        for k, (c, r) in spheres.items()
-        if k in named
+        k: (c, r + pad) if k in padded else (c, r) for k, (c, r) in spheres.items() if k in named
     }
-    return _links_checker(robot, table, arm, q, [], PADDED_PAIRS)
+    return _links_checker(robot, table, arm, q, [], pairs)
 
 
 def pedestal_checker(robot: Robot, spheres: Spheres, q: np.ndarray) -> SphereChecker:
     """The arm's spheres beyond the mount links (and a payload) against the pedestal at q's
     base pose, the arm joints active."""
     arm = np.arange(robot.nq)[robot.arm_slice]
-    moving = {k: v for k, v in spheres.items() if k not in MOUNT_LINKS}
+    mounted = mount_links(robot)
+    moving = {k: v for k, v in spheres.items() if k not in mounted}
     return _links_checker(robot, moving, arm, q, [pedestal_primitive(q)])

@@ -19,7 +19,7 @@ import numpy as np
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
 from picksim.planner.pick.cartesian import cartesian_line
 from picksim.robots.ik import IKSolver, IKTarget
-from picksim.robots.robot import HOME_ARM_Q
+from picksim.robots.robot import Robot
 
 Travel = Callable[[np.ndarray], np.ndarray]
 
@@ -35,11 +35,14 @@ BASE_BACKOFF_M = (0.8, 1.0, 0.65)
 """Horizontal distance from the fruit to the base seed."""
 ARM_WEIGHT = 0.3
 """Cost of one radian of arm motion relative to one metre of base travel."""
-REACH_ARM_Q = np.array([-0.22, -1.24, 1.73, -3.63, -1.35, 0.0])
-"""An arm pose reaching 0.85 m ahead of the base at 1 m height, cup forward: an IK seed that
-converges to open-elbow solutions (from the folded home pose, IK tends to stay folded and run
-the forearm into the shoulder)."""
-ARM_SEEDS = (REACH_ARM_Q, HOME_ARM_Q)
+
+
+def arm_seeds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """The stance IK's arm seeds: the robot's open-elbow reach pose (from the folded home pose,
+    IK tends to stay folded and run the forearm into the shoulder), then its home pose."""
+    return (robot.reach_arm_q, robot.home_arm_q)
+
+
 BASE_POSE_TOLERANCE = (0.01, 0.01, 0.01)
 """(m, m, rad): how far from a stance the base may stop. A stance must stay valid that far off
 (pre-grasp and folded arm): orchard seed 2027 stopped 5 mm and 4 mrad off a stance whose folded
@@ -122,7 +125,7 @@ def find_stay_stance(
             tried += 1
             axis = _axis(bearing0 + off, tilt)
             pre, contact = pregrasp_and_contact(fruit_pos, fruit_radius, axis)
-            for arm_seed in ARM_SEEDS:
+            for arm_seed in arm_seeds(robot):
                 seed = base_q.copy()
                 seed[robot.arm_slice] = arm_seed
                 seed[robot.arm_slice.start] += bearing0 - base_q[2]  # shoulder toward the fruit
@@ -146,7 +149,7 @@ def find_stay_stance(
                 if line is None:
                     reason = why
                     continue
-                arm_motion = float(np.linalg.norm(res.q[robot.arm_slice] - HOME_ARM_Q))
+                arm_motion = float(np.linalg.norm(res.q[robot.arm_slice] - robot.home_arm_q))
                 return Stance(res.q, line, axis, contact, ARM_WEIGHT * arm_motion, tried)
     return StanceFailure(reason, tried, ik_failures)
 
@@ -211,7 +214,7 @@ def _check(q, robot, checker, base_ok, arm_check) -> str:
     if not base_ok(q[:2]):
         return f"base stance ({q[0]:.2f}, {q[1]:.2f}) is off the floor"
     arrive = q.copy()
-    arrive[robot.arm_slice] = HOME_ARM_Q
+    arrive[robot.arm_slice] = robot.home_arm_q
     ok = checker.valid(np.stack([q, arrive]))
     if not ok[0]:
         return "pre-grasp configuration in collision"
@@ -259,7 +262,7 @@ def find_stance(
     ]:
         tried += 1
         pre, contact = pregrasp_and_contact(fruit_pos, fruit_radius, axis)
-        for arm_seed in ARM_SEEDS:
+        for arm_seed in arm_seeds(robot):
             seed = robot.configuration(xy[0], xy[1], bearing, arm_seed)
             res = solver.solve(
                 IKTarget(pre, axis=axis), seed, mode="whole-body", rng=rng, n_seeds=2
@@ -275,6 +278,6 @@ def find_stance(
             if line is None:
                 reason = why
                 continue
-            arm_motion = float(np.linalg.norm(q[robot.arm_slice] - HOME_ARM_Q))
+            arm_motion = float(np.linalg.norm(q[robot.arm_slice] - robot.home_arm_q))
             return Stance(q, line, axis, contact, heuristic + ARM_WEIGHT * arm_motion, tried)
     return StanceFailure(reason, tried, ik_failures)

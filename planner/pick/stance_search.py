@@ -26,7 +26,6 @@ from picksim.planner.pick.stance import (
     find_stay_stance,
     pregrasp_and_contact,
 )
-from picksim.robots.robot import HOME_ARM_Q
 from picksim.scenes.model import Fruit
 
 WIDE_IK_SOLVES = 3000
@@ -191,5 +190,5 @@ class StanceSearch:
         )  # fmt: skip
         if line is None:  # the oracle's tests, plus the arm path from home (`drive_check`)
             return StanceFailure(f"wide search: {why}", tried, failure.ik_failures)
-        arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - HOME_ARM_Q))
+        arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - self.robot.home_arm_q))
         return Stance(found.q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)

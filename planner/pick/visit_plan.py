@@ -32,7 +32,6 @@ from picksim.planner.arm.timing import trapezoid_s
 from picksim.planner.pick.order import ORDERS, tour_cost
 from picksim.planner.pick.stance import Stance
 from picksim.robots.limits import BASE_ACCELERATION, BASE_VELOCITY
-from picksim.robots.robot import HOME_ARM_Q
 from picksim.scenes.model import Fruit
 
 PARTNER_M = 0.6
@@ -151,7 +150,7 @@ def _groups(share: np.ndarray) -> list[list[int]]:
 
 def _folded(planner, stance: Stance) -> np.ndarray:
     q = stance.q_pregrasp.copy()
-    q[planner.robot.arm_slice] = HOME_ARM_Q
+    q[planner.robot.arm_slice] = planner.robot.home_arm_q
     return q
 
 

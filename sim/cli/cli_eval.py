@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from picksim.planner.pick.order import DEFAULT_ORDER
+from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim import provenance
 from picksim.sim.cli.cli_run import add_order_argument
 from picksim.sim.errors import InputError
@@ -24,6 +25,7 @@ from picksim.sim.evaluation.episode_job import RECORD_MODES, EpisodeSpec, check_
 from picksim.sim.evaluation.eval_backends import BACKENDS, open_backend, run_specs
 from picksim.sim.evaluation.eval_store import ResultStore, atomic_write, result_row, sort_key
 from picksim.sim.recording.recording import DEFAULT_RATE_HZ
+from picksim.sim.robot_source import ROBOT_HELP, robot_arg
 from picksim.sim.scene_source import resolve_scene
 
 DEFAULT_PLANNER = "de-astar"
@@ -36,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scene", action="append", required=True, help="generator or .json; repeat")
     p.add_argument("--seeds", required=True, help="half-open seed range A:B (like range(A, B))")
     p.add_argument("--planner", action="append", help=f"repeatable (default {DEFAULT_PLANNER})")
+    p.add_argument("--robot", default=DEFAULT_ROBOT, help=ROBOT_HELP)
     p.add_argument("--sway", action="append", type=float, help="amplitude m; repeat to sweep")
     p.add_argument("--fruits", type=int, default=None, help="pick at most K fruit per episode")
     p.add_argument(
@@ -85,6 +88,7 @@ def _specs(args: argparse.Namespace, seeds: range, out: Path) -> list[EpisodeSpe
             log_rate_hz=args.log_rate,
             oracle=getattr(args, "oracle", False),
             order=getattr(args, "order", DEFAULT_ORDER),
+            robot=getattr(args, "robot", DEFAULT_ROBOT),
         )
         for scene, planner, sway, seed in itertools.product(
             args.scene, args.planner, args.sway, seeds
@@ -100,6 +104,7 @@ def _check(args: argparse.Namespace) -> range:
         check_episode_args(planner, args.fruits, sway)
     for scene in args.scene:
         resolve_scene(scene, seeds.start)  # unknown names and bad files fail here, before any run
+    args.robot = robot_arg(getattr(args, "robot", DEFAULT_ROBOT))
     if args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}")
     if args.address and args.backend != "ray":
@@ -138,20 +143,25 @@ def settings_of(args: argparse.Namespace) -> dict:
             "git_revision": provenance.git_revision(),
         },
     }
+    if getattr(args, "robot", DEFAULT_ROBOT) != DEFAULT_ROBOT:  # earlier folders still --resume
+        out["settings"]["robot"] = args.robot
     if getattr(args, "oracle", False):  # only when set: earlier folders still --resume
         out["settings"]["oracle"] = True
     return out
 
 
 def finish(store: ResultStore, rows: list[dict], settings: dict) -> list[str]:
-    """Write results.parquet, the plots and report.md; return the plot names."""
+    """Write results.parquet, the plots, the pictures and report.md; return the plot names."""
+    from picksim.sim.evaluation.eval_pictures import write_pictures
     from picksim.sim.evaluation.eval_plots import write_plots
     from picksim.sim.evaluation.eval_report import render_report
 
     store.write_csv(rows)
     store.write_parquet(rows)
     plots = write_plots(rows, store.out)
-    atomic_write(store.out / "report.md", render_report(rows, settings, plots).encode())
+    pictures = write_pictures(rows, store.out)
+    report = render_report(rows, settings, plots, pictures)
+    atomic_write(store.out / "report.md", report.encode())
     return plots
 
 

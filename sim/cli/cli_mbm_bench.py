@@ -23,7 +23,7 @@ from picksim.planner.arm.path import path_length, path_valid
 from picksim.planner.arm.problem import Budget, PlanProblem, PlanResult
 from picksim.planner.collision.sphere_checker import SphereChecker
 from picksim.planner.formats.mbm import load_scenario
-from picksim.planner.registry import PLANNERS, make_planner
+from picksim.planner.registry import PLANNERS, make_planner, planner_error
 from picksim.sim import provenance
 from picksim.sim.errors import InputError
 
@@ -50,9 +50,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--srdf", type=Path, required=True, help="SRDF with disabled collision pairs")
     p.add_argument("--ignore-pair", action="append", default=[], metavar="A:B",
                    help="another link pair to ignore (repeatable)")  # fmt: skip
-    known = ", ".join(PLANNERS)
+    known = ", ".join(PLANNERS)  # built-ins: naming plugins here would read metadata at start-up
     p.add_argument("--planner", action="append", metavar="NAME",
-                   help=f"planner (repeatable; default de-astar; known: {known})")  # fmt: skip
+                   help=f"planner (repeatable; default de-astar; built-in: {known}; "
+                        "plugins: see picksim planners)")  # fmt: skip
     p.add_argument("--limit", type=int, help="only the first N problems")
     p.add_argument("--time-limit", type=float, default=5.0, help="seconds per query (default 5)")
     p.add_argument("--out", type=Path, required=True, help="results .csv to write")
@@ -78,9 +79,10 @@ def _check_args(args: argparse.Namespace) -> list[str]:
     if not (math.isfinite(args.time_limit) and args.time_limit > 0):
         raise InputError(f"--time-limit must be a number of seconds > 0, got {args.time_limit}")
     names = args.planner or ["de-astar"]
-    unknown = [n for n in names if n not in PLANNERS]
-    if unknown:
-        raise InputError(f"unknown planner {unknown[0]!r} (known: {', '.join(PLANNERS)})")
+    for name in names:
+        reason = planner_error(name)
+        if reason:
+            raise InputError(reason)
     return list(dict.fromkeys(names))
 
 

@@ -1,6 +1,7 @@
 """`picksim run`: the picking episode; `picksim hold`: compile, hold the start pose, record.
 
 Both write `DIR/episode.rrd` (unless --no-record) and `DIR/metrics.json`, all-or-nothing.
+`run --connect [URL]` / `run --spawn [PORT]` also stream the episode live to a Rerun viewer.
 """
 
 from __future__ import annotations
@@ -11,14 +12,23 @@ import time
 from pathlib import Path
 
 from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
-from picksim.robots.robot import load_robot
+from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim import provenance
 from picksim.sim.episode.hold_episode import run_hold
 from picksim.sim.errors import InputError
 from picksim.sim.evaluation.episode_job import check_episode_args, run_pick
 from picksim.sim.evaluation.summary import print_summary
 from picksim.sim.outputs import staged_outputs, write_json
-from picksim.sim.recording.recording import DEFAULT_RATE_HZ, EpisodeRecorder
+from picksim.sim.recording.recording import (
+    DEFAULT_RATE_HZ,
+    DEFAULT_VIEWER_PORT,
+    DEFAULT_VIEWER_URL,
+    EpisodeRecorder,
+    check_reachable,
+    spawn_viewer,
+    stream_url,
+)
+from picksim.sim.robot_source import ROBOT_HELP, resolve_robot, robot_arg
 from picksim.sim.scene_source import DEFAULT_SCENE, DEFAULT_SEED, resolve_scene
 from picksim.sim.world import build_world
 
@@ -36,9 +46,54 @@ def add_order_argument(p: argparse.ArgumentParser) -> None:
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default=DEFAULT_SCENE, help="generator name or scene .json file")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    p.add_argument("--robot", default=DEFAULT_ROBOT, help=ROBOT_HELP)
     p.add_argument("--out", type=Path, default=Path("out/run"), help="output folder")
     p.add_argument("--log-rate", type=float, default=DEFAULT_RATE_HZ, help="recording Hz")
     p.add_argument("--no-record", action="store_true", help="write metrics only")
+
+
+def _url_arg(text: str) -> str:
+    try:
+        return stream_url(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _port_arg(text: str) -> int:
+    if not text.isdigit() or not 0 < int(text) < 65536:
+        raise argparse.ArgumentTypeError(f"not a port number: {text!r}")
+    return int(text)
+
+
+def add_live_arguments(p: argparse.ArgumentParser) -> None:
+    """--connect [URL] / --spawn [PORT]: stream the episode live to a Rerun viewer as well."""
+    live = p.add_mutually_exclusive_group()
+    live.add_argument(
+        "--connect", nargs="?", const=DEFAULT_VIEWER_URL, default=None, type=_url_arg,
+        metavar="URL",
+        help=f"also stream the episode live to a running Rerun viewer or server (`rerun`) at URL"
+        f" (default {DEFAULT_VIEWER_URL}); episode.rrd is written as usual (with --no-record:"
+        " the stream only). Nothing listening at URL: exit 2 before the episode starts; a"
+        " stream that drops during the run: the run goes on, ends with a one-line warning, and"
+        " the file is complete",
+    )  # fmt: skip
+    live.add_argument(
+        "--spawn", nargs="?", const=DEFAULT_VIEWER_PORT, default=None, type=_port_arg,
+        metavar="PORT",
+        help=f"start a Rerun Viewer (Rerun's spawn; one already listening on PORT, default"
+        f" {DEFAULT_VIEWER_PORT}, is reused) and stream to it as --connect does; a viewer that"
+        " cannot start or listen (e.g. no display): exit 2 before the episode starts",
+    )  # fmt: skip
+
+
+def _live_url(args: argparse.Namespace) -> str | None:
+    """The gRPC URL to stream to (a viewer spawned now if asked), None for a file-only run.
+    Raises InputError when nothing listens there."""
+    if args.spawn is not None:
+        return spawn_viewer(args.spawn)
+    if args.connect is not None:
+        check_reachable(args.connect)
+    return args.connect
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,6 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--planner", default=DEFAULT_PLANNER, help="arm planner name")
     p.add_argument("--sway", type=float, default=0.0, help="fruit sway amplitude (m)")
     add_order_argument(p)
+    add_live_arguments(p)
     p.set_defaults(func=run)
     p = sub.add_parser("hold", help="compile a scene with the robot and hold the start pose")
     _common(p)
@@ -66,11 +122,13 @@ def run(args: argparse.Namespace) -> int:
     _check_common(args)
     check_episode_args(args.planner, args.fruits, args.sway)
     scene = resolve_scene(args.scene, args.seed)
+    robot = robot_arg(args.robot)
+    live_url = _live_url(args)
     with staged_outputs(args.out) as stage:
         rrd = None if args.no_record else stage / "episode.rrd"
         metrics = run_pick(
             scene, args.seed, args.planner, args.fruits, args.sway, rrd, args.log_rate,
-            order=args.order,
+            order=args.order, live_url=live_url, robot=robot,
         )  # fmt: skip
         write_json(stage / "metrics.json", metrics)
     print_summary(metrics, args.out)
@@ -83,7 +141,7 @@ def hold(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and 0 < args.duration <= 3600):
         raise InputError(f"--duration must be in (0, 3600] s, got {args.duration}")
     scene = resolve_scene(args.scene, args.seed)
-    world = build_world(scene, load_robot())
+    world = build_world(scene, resolve_robot(args.robot))
     with staged_outputs(args.out) as stage:
         recorder = None
         if not args.no_record:
@@ -96,6 +154,7 @@ def hold(args: argparse.Namespace) -> int:
         metrics.update(
             scene=scene.name,
             generator=scene.generator,
+            robot=world.robot.name,
             seed=scene.seed,
             fruits_total=len(scene.fruit),
             wall_time_s=time.perf_counter() - t0,

@@ -29,7 +29,10 @@ def build_parser() -> argparse.ArgumentParser:
         cli_eval,
         cli_grid_bench,
         cli_mbm_bench,
+        cli_planners,
         cli_reach,
+        cli_render,
+        cli_robots,
         cli_run,
         cli_scenes,
         cli_warm,
@@ -38,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(prog="picksim", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     modules = (cli_scenes, cli_run, cli_reach, cli_eval, cli_grid_bench, cli_mbm_bench, cli_warm)
+    modules += (cli_planners,)
+    modules += (cli_render,)
+    modules += (cli_robots,)
     for module in modules:
         module.register(sub)
     return parser

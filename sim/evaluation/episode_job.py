@@ -21,8 +21,9 @@ from typing import Any
 
 from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
 from picksim.planner.pick.reach_oracle import DEFAULT_MAX_IK_SOLVES, ReachOracle, ripe_fruit
-from picksim.planner.registry import PLANNERS
-from picksim.robots.robot import Robot, load_robot
+from picksim.planner.registry import planner_error
+from picksim.robots.arm_description import DEFAULT_ROBOT
+from picksim.robots.robot import Robot
 from picksim.scenes.model import Scene
 from picksim.sim import provenance
 from picksim.sim.episode.hold_episode import check_start
@@ -30,6 +31,7 @@ from picksim.sim.episode.pick_episode import PickEpisode
 from picksim.sim.errors import InputError
 from picksim.sim.evaluation.episode_metrics import episode_metrics
 from picksim.sim.recording.recording import DEFAULT_RATE_HZ, EpisodeRecorder
+from picksim.sim.robot_source import resolve_robot
 from picksim.sim.scene_source import resolve_scene
 from picksim.sim.world import build_world
 
@@ -42,22 +44,24 @@ MAX_SWAY_M = 0.2
 def check_episode_args(
     planner: str, fruits: int | None, sway_m: float, order: str = DEFAULT_ORDER
 ) -> None:
-    """Raise InputError (one line) for an unknown planner or order, a fruit cap < 1 or a bad
-    sway."""
+    """Raise InputError (one line) for an unknown or broken planner (a plugin's: see
+    `planner.registry`), an unknown order, a fruit cap < 1 or a bad sway."""
     if order != NEAREST and order not in ORDERS:
         raise InputError(f"unknown order {order!r} (known: {', '.join(ORDERS)})")
     if fruits is not None and fruits < 1:
         raise InputError(f"--fruits must be >= 1, got {fruits}")
-    if planner not in PLANNERS:
-        raise InputError(f"unknown planner {planner!r} (known: {', '.join(PLANNERS)})")
+    reason = planner_error(planner)  # a plugin is imported and built here, once
+    if reason:
+        raise InputError(reason)
     if not (math.isfinite(sway_m) and 0.0 <= sway_m <= MAX_SWAY_M):
         raise InputError(f"--sway must be in [0, {MAX_SWAY_M}] m, got {sway_m}")
 
 
 @cache
-def process_robot() -> Robot:
-    """The robot model of this process, loaded on first use (read-only, shared by episodes)."""
-    return load_robot()
+def process_robot(robot: str = DEFAULT_ROBOT) -> Robot:
+    """The robot model of this process, loaded on first use (read-only, shared by episodes).
+    Raises InputError for a bad robot name or file."""
+    return resolve_robot(robot)
 
 
 def run_pick(
@@ -70,18 +74,23 @@ def run_pick(
     log_rate_hz: float = DEFAULT_RATE_HZ,
     planner_options: Mapping[str, Any] | None = None,
     order: str = DEFAULT_ORDER,
+    live_url: str | None = None,
+    robot: str = DEFAULT_ROBOT,
 ) -> dict:
     """Run one episode (recorded to `rrd_path` if given) and return its metrics.json dict.
-    `planner_options` go to the arm planner (`make_planner`).
+    `planner_options` go to the arm planner (`make_planner`); `live_url` also streams the
+    recording to a Rerun viewer/server there (`picksim run --connect/--spawn`); `robot` is a
+    built-in robot name or a robot file.
 
     Raises InputError / SceneError for bad input (unknown scene, start pose in collision)."""
     t0 = time.perf_counter()
     scene = scene_arg if isinstance(scene_arg, Scene) else resolve_scene(scene_arg, seed)
-    world = build_world(scene, process_robot())
+    world = build_world(scene, process_robot(robot))
     check_start(world, world.new_data())
     recorder = None
-    if rrd_path is not None:
-        recorder = EpisodeRecorder(world, Path(rrd_path), rate_hz=log_rate_hz)
+    if rrd_path is not None or live_url is not None:
+        path = None if rrd_path is None else Path(rrd_path)
+        recorder = EpisodeRecorder(world, path, rate_hz=log_rate_hz, live_url=live_url)
     episode = PickEpisode(world, planner, seed, recorder, fruits, sway_m, planner_options, order)
     try:
         episode.run()
@@ -110,13 +119,16 @@ class EpisodeSpec:
     """Also run the reachability oracle on the episode's fruit (`with_oracle`)."""
     order: str = DEFAULT_ORDER
     """The visiting order (`planner.pick.order`)."""
+    robot: str = DEFAULT_ROBOT
+    """A built-in robot name or a robot file."""
 
     @property
     def key(self) -> str:
         """Unique, file-name-safe id of the episode within an evaluation."""
         scene = Path(self.scene).stem if self.scene.endswith(".json") else self.scene
         order = "" if self.order == DEFAULT_ORDER else f"__{self.order}"
-        return f"{scene}__seed{self.seed}__{self.planner}__sway{self.sway:g}{order}"
+        robot = "" if self.robot == DEFAULT_ROBOT else f"__{Path(self.robot).stem}"
+        return f"{scene}__seed{self.seed}__{self.planner}__sway{self.sway:g}{order}{robot}"
 
 
 def failed(metrics: dict) -> bool:
@@ -149,9 +161,11 @@ def run_episode(spec: EpisodeSpec) -> dict:
         metrics = run_pick(
             spec.scene, spec.seed, spec.planner, spec.fruits, spec.sway, tmp, spec.log_rate_hz,
             order=spec.order,
+            robot=spec.robot,
         )  # fmt: skip
         if spec.oracle:
-            metrics = with_oracle(metrics, run_reach(spec.scene, spec.seed, spec.fruits))
+            reach = run_reach(spec.scene, spec.seed, spec.fruits, robot=spec.robot)
+            metrics = with_oracle(metrics, reach)
     except Exception as exc:  # reported per episode: the evaluation goes on
         if tmp is not None:
             tmp.unlink(missing_ok=True)
@@ -173,6 +187,7 @@ def run_reach(
     seed: int,
     fruits: int | None = None,
     max_ik_solves: int = DEFAULT_MAX_IK_SOLVES,
+    robot: str = DEFAULT_ROBOT,
 ) -> dict:
     """The reachability oracle on the ripe fruit an episode with the same fruit cap picks (by
     name, the first `fruits`), from the scene's start pose: the reach.json dict.
@@ -180,9 +195,9 @@ def run_reach(
     Raises InputError / SceneError for bad input (unknown scene, start pose in collision)."""
     t0 = time.perf_counter()
     scene = scene_arg if isinstance(scene_arg, Scene) else resolve_scene(scene_arg, seed)
-    world = build_world(scene, process_robot())
+    world = build_world(scene, process_robot(robot))
     check_start(world, world.new_data())
-    oracle = ReachOracle(process_robot(), scene, seed, max_ik_solves=max_ik_solves)
+    oracle = ReachOracle(process_robot(robot), scene, seed, max_ik_solves=max_ik_solves)
     out = []
     for fruit in ripe_fruit(scene, fruits):
         t = time.perf_counter()

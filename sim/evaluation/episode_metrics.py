@@ -48,6 +48,7 @@ def episode_metrics(episode, sim_time_s: float, wall_time_s: float, tcp_path_m: 
         "scene": episode.world.scene.name,
         "seed": episode.seed,
         "planner": episode.planner.arm_planner_name,
+        "robot": episode.robot.name,
         "fruits_total": len(outcomes),
         "fruits_reachable": reachable,
         "fruits_attempted": attempted,

@@ -6,9 +6,13 @@ import json
 import math
 import re
 from collections import Counter
+from typing import TYPE_CHECKING
 
 from picksim.planner.pick.reach_oracle import reason_class as stance_reason_class
 from picksim.sim.evaluation.eval_stats import GroupSummary, PairedDiff, paired, summarise, wilson
+
+if TYPE_CHECKING:
+    from picksim.sim.evaluation.eval_pictures import ReportPictures
 
 
 def _pct(x: float) -> str:
@@ -197,8 +201,11 @@ def _oracle_section(rows: list[dict]) -> list[str]:
     ]
 
 
-def render_report(rows: list[dict], settings: dict, plots: list[str]) -> str:
-    """The whole report as Markdown text."""
+def render_report(
+    rows: list[dict], settings: dict, plots: list[str], pictures: ReportPictures | None = None
+) -> str:
+    """The whole report as Markdown text; `pictures` (eval_pictures) adds the scene pictures
+    and the failure snapshots."""
     groups = summarise(rows)
     diffs = paired(rows)
     s = settings["settings"]
@@ -215,6 +222,7 @@ def render_report(rows: list[dict], settings: dict, plots: list[str]) -> str:
         "Success pools the fruit of the episodes (Wilson 95% interval). Contacts are MuJoCo "
         "contacts between the robot and anything but the target fruit (ground truth).",
         "",
+        *(["## Scenes", "", *pictures.scenes, ""] if pictures and pictures.scenes else []),
         "## Success and contacts",
         "",
         *_success_table(groups),
@@ -235,6 +243,8 @@ def render_report(rows: list[dict], settings: dict, plots: list[str]) -> str:
     else:
         lines.append("One planner only: nothing to pair.")
     lines += ["", "## Failure reasons", "", *_reasons(rows), ""]
+    if pictures and pictures.failures:
+        lines += ["### Snapshots", "", *pictures.failures, ""]
     if plots:
         lines += ["## Plots", ""] + [f"![{p}]({p})" for p in plots] + [""]
     return "\n".join(lines).rstrip() + "\n"

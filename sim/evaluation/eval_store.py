@@ -18,12 +18,14 @@ import os
 import tempfile
 from pathlib import Path
 
+from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim.errors import InputError
 
 SPEC_COLUMNS = (
     "scene",
     "seed",
     "planner",
+    "robot",
     "sway",
     "fruits",
     "record",
@@ -70,6 +72,7 @@ def result_row(result: dict) -> dict:
         "scene": spec["scene"],
         "seed": spec["seed"],
         "planner": spec["planner"],
+        "robot": spec.get("robot", DEFAULT_ROBOT),
         "sway": spec["sway"],
         "fruits": spec["fruits"],
         "record": spec["record"],
@@ -83,6 +86,7 @@ def result_row(result: dict) -> dict:
         row["scene_name"] = metrics.pop("scene")  # the generated scene's name, e.g. orchard-3
     metrics.pop("seed", None)
     metrics.pop("planner", None)
+    metrics.pop("robot", None)
     flatten("", metrics, row)
     return row
 

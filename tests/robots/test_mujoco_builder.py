@@ -1,10 +1,19 @@
-"""The MuJoCo robot is the Pinocchio description, compiled: same joints, same kinematics."""
+"""The MuJoCo robot is the Pinocchio description, compiled: same joints, same kinematics; for
+every built-in robot (the Menagerie-style checks: compiles, holds its start pose, the two
+simulators agree)."""
 
 import mujoco
 import numpy as np
 import pytest
 
 from picksim.robots.mujoco_builder import add_robot_to_spec
+from picksim.robots.robot import load_robot
+from picksim.robots.ur_source import UR_MODELS
+
+
+@pytest.fixture(scope="module", params=UR_MODELS)
+def robot(request):
+    return load_robot(request.param)
 
 
 @pytest.fixture(scope="module")
@@ -67,10 +76,12 @@ def test_every_link_pose_matches_pinocchio(robot, mj):
         np.testing.assert_allclose(data.xmat[b].reshape(3, 3), oMf.rotation, atol=1e-12)
 
 
-def test_holds_home_pose_without_contacts_or_warnings(robot, mj):
+@pytest.mark.parametrize("pose", ("home", "reach"))
+def test_holds_home_and_reach_poses_without_contacts_or_warnings(robot, mj, pose):
     model, data = mj
     mujoco.mj_resetData(model, data)
-    q0 = robot.configuration(0.0, 0.0, 0.0)
+    arm = robot.home_arm_q if pose == "home" else robot.reach_arm_q
+    q0 = robot.configuration(0.0, 0.0, 0.0, arm)
     data.qpos[:] = q0
     data.ctrl[:] = q0
     for _ in range(500):

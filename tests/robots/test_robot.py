@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from picksim.robots import ur5_source
+from picksim.robots import ur_source
 from picksim.robots.limits import BASE_JOINTS
 from picksim.robots.srdf import disabled_collision_pairs
 
 
 def test_joint_order_is_base_then_ur5(robot):
-    assert robot.joint_names == BASE_JOINTS + ur5_source.UR5_JOINTS
+    assert robot.joint_names == BASE_JOINTS + ur_source.UR_JOINTS
     assert robot.nq == 9
 
 
@@ -34,7 +34,7 @@ def test_limit_checks_name_the_joint(robot):
 
 
 def test_srdf_pairs_read_from_example_robot_data():
-    pairs = disabled_collision_pairs(ur5_source.ur5_srdf())
+    pairs = disabled_collision_pairs(ur_source.ur_srdf())
     assert ("base_link", "shoulder_link") in pairs and len(pairs) == 10
 
 
@@ -44,11 +44,11 @@ def test_missing_distribution_is_a_clear_error(monkeypatch):
     def missing(name):
         raise importlib.metadata.PackageNotFoundError(name)
 
-    ur5_source.share_dir.cache_clear()
+    ur_source.share_dir.cache_clear()
     monkeypatch.setattr(importlib.metadata, "distribution", missing)
-    with pytest.raises(ur5_source.RobotDataMissing, match="example-robot-data"):
-        ur5_source.share_dir()
-    ur5_source.share_dir.cache_clear()
+    with pytest.raises(ur_source.RobotDataMissing, match="example-robot-data"):
+        ur_source.share_dir()
+    ur_source.share_dir.cache_clear()
 
 
 def test_tcp_points_out_of_the_tool(robot):

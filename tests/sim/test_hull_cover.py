@@ -3,7 +3,8 @@ each robot link mesh's CONVEX HULL (MuJoCo collides meshes as their hulls).
 
 The sphere fit contains the meshes; the hulls of the long links bulge up to 30 mm past the
 spheres between the motors, where the mesh is concave. OBSTACLE_MARGIN_M covers most links;
-the upper arm and forearm get HULL_PAD_M more (robot_body.HULL_PADDED_LINKS).
+the UR upper arm and forearm get more (robot_body.hull_pads, from Robot.hull_excess), on every
+built-in robot.
 """
 
 import mujoco
@@ -13,9 +14,8 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from picksim.planner.pick.pick_planner import OBSTACLE_MARGIN_M
-from picksim.planner.pick.robot_body import HULL_PAD_M, HULL_PADDED_LINKS
+from picksim.planner.pick.robot_body import hull_pads
 from picksim.robots.robot import load_robot
-from picksim.robots.sphere_model import load_sphere_model
 from picksim.scenes.generators import generate
 from picksim.sim.world import build_world
 
@@ -30,9 +30,9 @@ def _hull_points(model, data, geom, rng) -> np.ndarray:
     return np.vstack([world[hull.vertices], *faces])
 
 
-@pytest.fixture(scope="module")
-def posed():
-    robot = load_robot()
+@pytest.fixture(scope="module", params=("ur3", "ur5", "ur10"))
+def posed(request):
+    robot = load_robot(request.param)
     world = build_world(generate("orchard", 0, rows=1, trees_per_row=1), robot)
     data = world.new_data()
     mujoco.mj_forward(world.model, data)
@@ -43,7 +43,7 @@ def posed():
 
 def test_the_grown_spheres_contain_every_link_hull(posed):
     robot, world, data, pdata = posed
-    model, spheres = world.model, load_sphere_model()
+    model, spheres = world.model, robot.spheres
     rng = np.random.default_rng(0)
     checked = 0
     for g in range(model.ngeom):
@@ -52,7 +52,7 @@ def test_the_grown_spheres_contain_every_link_hull(posed):
             continue
         pose = pdata.oMf[robot.model.getFrameId(link)]
         centers = np.array([pose.act(np.asarray(c, dtype=float)) for c in spheres.centers[link]])
-        pad = OBSTACLE_MARGIN_M + (HULL_PAD_M if link in HULL_PADDED_LINKS else 0.0)
+        pad = OBSTACLE_MARGIN_M + hull_pads(robot, OBSTACLE_MARGIN_M).get(link, 0.0)
         radii = np.asarray(spheres.radii[link]) + pad
         pts = _hull_points(model, data, g, rng)
         outside = (np.linalg.norm(pts[:, None] - centers[None], axis=2) - radii).min(axis=1)

@@ -7,6 +7,7 @@ import pytest
 from picksim.planner.pick.base_path import BasePlanner
 from picksim.planner.pick.pick_planner import PickPlanner
 from picksim.robots import parts
+from picksim.robots.robot import HOME_ARM_Q
 from picksim.scenes import generators
 from picksim.scenes.model import Fruit
 
@@ -60,7 +61,7 @@ def test_goal_inside_a_trunk_is_no_path(robot, setting):
 
 def test_base_ok_is_the_floor(setting):
     scene, _, _ = setting
-    bp = BasePlanner(scene)
+    bp = BasePlanner(scene, HOME_ARM_Q)
     f = scene.floor
     assert bp.base_ok(np.array([f.xmin + 0.1, f.ymin + 0.1]))
     assert not bp.base_ok(np.array([f.xmax + 0.1, 0.0]))

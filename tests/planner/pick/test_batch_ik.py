@@ -6,7 +6,7 @@ import numpy as np
 from picksim.planner.pick import reach_oracle
 from picksim.planner.pick.batch_ik import BatchIK
 from picksim.planner.pick.cartesian import cartesian_line
-from picksim.planner.pick.stance import ARM_SEEDS
+from picksim.planner.pick.stance import arm_seeds
 from picksim.robots.ik import IKSolver, IKTarget
 
 
@@ -21,7 +21,7 @@ def _random_targets(robot, n: int, seed: int):
         xy = np.array([1.0, 0.0]) - rng.uniform(0.4, 1.3) * np.array(
             [np.cos(bearing + 0.5), np.sin(bearing + 0.5)]
         )
-        arm = ARM_SEEDS[k % 2] if k % 3 else rng.uniform(-np.pi, np.pi, 6)
+        arm = arm_seeds(robot)[k % 2] if k % 3 else rng.uniform(-np.pi, np.pi, 6)
         seeds.append(robot.configuration(xy[0], xy[1], bearing, arm))
         targets.append(np.array([1.0, 0.0, rng.uniform(0.3, 2.2)]) - 0.14 * axis)
         axes.append(axis)

@@ -8,7 +8,7 @@ import pytest
 from picksim.planner.pick import reach_oracle
 from picksim.planner.pick.pick_planner import PickPlanner
 from picksim.planner.pick.reach_oracle import ReachOracle, reason_class, ripe_fruit
-from picksim.planner.pick.stance import ARM_SEEDS, Stance, check_candidate
+from picksim.planner.pick.stance import Stance, check_candidate
 from picksim.scenes import generators
 from picksim.scenes.model import BasePose, FloorBounds, Fruit, Primitive, Scene
 
@@ -122,6 +122,6 @@ def test_batched_reasons_are_check_candidates(robot, toy, toy_oracle):
         )
 
     assert why(robot.configuration(10.0, 0.0, 0.0)) == reach_oracle.OFF_FLOOR
-    inside = robot.configuration(0.0, 1.6, 0.0, ARM_SEEDS[0])  # arm reaching into the crate
+    inside = robot.configuration(0.0, 1.6, 0.0, robot.reach_arm_q)  # arm reaching into the crate
     assert not checker.valid(inside[None])[0]
     assert why(inside) == reach_oracle.IN_COLLISION

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from picksim.planner.pick.pick_planner import PickPlanner
-from picksim.planner.pick.stance import REACH_ARM_Q
+from picksim.robots.arm_description import UR_REACH_Q
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
 from picksim.scenes.model import Primitive
@@ -20,6 +20,8 @@ from picksim.sim.episode.approach import SETTLE_S, follow_path
 from picksim.sim.episode.executor import SETTLED_RAD
 from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
 from picksim.sim.world import build_world
+
+REACH_ARM_Q = np.array(UR_REACH_Q)
 
 SCENE = generate("orchard", 0, rows=1, trees_per_row=2)
 

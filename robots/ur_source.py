@@ -1,7 +1,8 @@
-"""Where the UR5 comes from: the example-robot-data wheel (data only, installed in cmeel.prefix).
+"""Where the UR arms come from: the example-robot-data wheel (data only, installed in cmeel.prefix).
 
 The wheel has no Python module, so its files are found through the installed distribution's own
-file list rather than an import.
+file list rather than an import. It ships the UR3, UR5 and UR10 URDFs (with STL collision
+meshes) and one arm SRDF (`ur5.srdf`), whose disabled pairs name the links every UR arm shares.
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ from functools import cache
 from pathlib import Path
 
 DISTRIBUTION = "example-robot-data"
-UR5_LINKS: tuple[str, ...] = (
+UR_MODELS: tuple[str, ...] = ("ur3", "ur5", "ur10")
+UR_LINKS: tuple[str, ...] = (
     "base_link",
     "shoulder_link",
     "upper_arm_link",
@@ -20,7 +22,7 @@ UR5_LINKS: tuple[str, ...] = (
     "wrist_2_link",
     "wrist_3_link",
 )
-UR5_JOINTS: tuple[str, ...] = (
+UR_JOINTS: tuple[str, ...] = (
     "shoulder_pan_joint",
     "shoulder_lift_joint",
     "elbow_joint",
@@ -40,7 +42,7 @@ _MESH_FILES = {
 
 
 class RobotDataMissing(RuntimeError):
-    """example-robot-data is not installed or lacks the UR5 files."""
+    """example-robot-data is not installed or lacks the UR files."""
 
 
 @cache
@@ -65,17 +67,26 @@ def ur_description_dir() -> Path:
     return share_dir() / "example-robot-data" / "robots" / "ur_description"
 
 
-def ur5_urdf() -> Path:
-    return _existing(ur_description_dir() / "urdf" / "ur5_robot.urdf")
+def ur_urdf(model: str = "ur5") -> Path:
+    """The URDF of a UR arm of example-robot-data (`ur3`, `ur5` or `ur10`)."""
+    return _existing(ur_description_dir() / "urdf" / f"{_known(model)}_robot.urdf")
 
 
-def ur5_srdf() -> Path:
+def ur_srdf() -> Path:
+    """The UR arm SRDF (written for the UR5; its pairs name links every UR arm has)."""
     return _existing(ur_description_dir() / "srdf" / "ur5.srdf")
 
 
-def ur5_collision_mesh(link: str) -> Path:
-    """The STL collision mesh of a UR5 link (vertices are in the link frame, metres)."""
-    return _existing(ur_description_dir() / "meshes" / "ur5" / "collision" / _MESH_FILES[link])
+def ur_collision_mesh(link: str, model: str = "ur5") -> Path:
+    """The STL collision mesh of a UR link (vertices are in the link frame, metres)."""
+    folder = ur_description_dir() / "meshes" / _known(model) / "collision"
+    return _existing(folder / _MESH_FILES[link])
+
+
+def _known(model: str) -> str:
+    if model not in UR_MODELS:
+        raise ValueError(f"unknown UR model {model!r} (known: {', '.join(UR_MODELS)})")
+    return model
 
 
 def _existing(path: Path) -> Path:

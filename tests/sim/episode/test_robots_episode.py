@@ -1,0 +1,54 @@
+"""Every built-in robot picks fruit without touching anything, and a robot file with the UR10's
+inputs runs the UR10's episode exactly (MuJoCo is the judge of contacts)."""
+
+import json
+
+import pytest
+
+from picksim.robots.arm_description import UR_ACCELERATION, UR_HOME_Q, UR_REACH_Q, UR_SPHERE_COUNTS
+from picksim.sim.cli.main import main
+from picksim.sim.evaluation.episode_metrics import TIMING_KEYS
+
+UR_DIR = "package://example-robot-data/robots/ur_description"
+ARGS = ["run", "--scene", "orchard", "--seed", "1", "--fruits", "2", "--no-record"]
+
+
+def _metrics(path) -> dict:
+    metrics = json.loads(path.read_text())
+    return {k: v for k, v in metrics.items() if k not in TIMING_KEYS}
+
+
+@pytest.fixture(scope="module")
+def ur10_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ur10")
+    assert main([*ARGS, "--robot", "ur10", "--out", str(out)]) == 0
+    return _metrics(out / "metrics.json")
+
+
+@pytest.mark.parametrize("name", ("ur3", "ur10"))
+def test_other_ur_arms_pick_with_no_contacts(tmp_path, name, ur10_run):
+    if name == "ur10":
+        metrics = ur10_run
+    else:
+        assert main([*ARGS, "--robot", name, "--out", str(tmp_path)]) == 0
+        metrics = _metrics(tmp_path / "metrics.json")
+    assert metrics["robot"] == name
+    assert metrics["fruits_picked"] == 2, [f["reason"] for f in metrics["fruit"]]
+    assert metrics["robot_obstacle_contacts"] == 0 and metrics["max_penetration_m"] == 0.0
+
+
+def test_a_robot_file_of_the_ur10_gives_the_ur10_metrics(tmp_path, ur10_run):
+    robot_file = tmp_path / "my_ur10.json"
+    robot_file.write_text(json.dumps({
+        "name": "my-ur10",
+        "urdf": f"{UR_DIR}/urdf/ur10_robot.urdf",
+        "srdf": f"{UR_DIR}/srdf/ur5.srdf",
+        "home_q": list(UR_HOME_Q),
+        "reach_q": list(UR_REACH_Q),
+        "limits": {"acceleration": list(UR_ACCELERATION)},
+        "sphere_counts": UR_SPHERE_COUNTS,
+    }))  # fmt: skip
+    assert main([*ARGS, "--robot", str(robot_file), "--out", str(tmp_path / "file")]) == 0
+    mine = _metrics(tmp_path / "file" / "metrics.json")
+    assert mine.pop("robot") == "my-ur10"
+    assert mine == {k: v for k, v in ur10_run.items() if k != "robot"}
