@@ -106,3 +106,26 @@ def test_a_urdf_that_is_not_a_6_dof_arm_is_refused(tmp_path: Path) -> None:
     )
     with pytest.raises(ValueError, match="must have 6 one-DoF joints"):
         load_robot(str(ur10_file(tmp_path, urdf=str(urdf), srdf=None)))
+
+
+def test_a_new_arm_is_fitted_once_then_read_from_the_cache(tmp_path, monkeypatch) -> None:
+    from picksim.robots import fit_spheres, sphere_model
+
+    monkeypatch.setenv("PICKSIM_CACHE", str(tmp_path / "cache"))
+    counts = dict(UR_SPHERE_COUNTS, wrist_3_link=2)  # new inputs: no shipped file has them
+    arm = load_arm_file(ur10_file(tmp_path, sphere_counts=counts))
+    fits = []
+
+    def fake_fit(a):  # the real fit takes about a minute; its output is tested elsewhere
+        fits.append(a.name)
+        doc = json.loads(sphere_model._shipped()[input_digest(builtin_arm("ur10"))])
+        return {**doc, "input_digest": input_digest(a)}
+
+    monkeypatch.setattr(fit_spheres, "fit_model", fake_fit)
+    first = sphere_model.load_sphere_model(arm)
+    second = sphere_model.load_sphere_model(arm)
+    assert fits == ["my-ur10"]
+    assert first.input_digest == second.input_digest == input_digest(arm)
+    assert first.input_digest != input_digest(builtin_arm("ur10"))
+    cached = list((tmp_path / "cache" / "spheres").glob("*.json"))
+    assert [p.stem for p in cached] == [input_digest(arm)]
