@@ -7,10 +7,15 @@ DEMO_OUT ?= out/demo
 
 .PHONY: demo test install lint clean
 
+EXTRAS := .[test,ray,baselines]
+
+# uv installs the same requirements 5x faster than pip here (21 s vs 108 s from an empty venv);
+# pip is the fallback when uv cannot be installed or fails (same files, same pins).
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test,ray,baselines]'
+	($(BIN)/pip install --quiet uv && \
+	  $(BIN)/uv pip install --quiet --native-tls --python $(BIN)/python -e '$(EXTRAS)') || \
+	  ($(BIN)/pip install --quiet --upgrade pip && $(BIN)/pip install --quiet -e '$(EXTRAS)')
 	$(BIN)/picksim warm
 	touch $(STAMP)
 

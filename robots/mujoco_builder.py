@@ -34,13 +34,30 @@ def _set_pose(element, placement: pin.SE3) -> None:
     element.quat = _quat_wxyz(placement.rotation)
 
 
-def _servo_gains(robot: Robot, joint_index: int) -> tuple[float, float]:
-    """Position-servo stiffness and damping, sized from the joint's effort limit."""
+SERVO_MAX_RAD_S = 112.0
+"""The stiffest an arm servo may be relative to its joint's inertia (sqrt(kp / I) at the home
+pose, armature included): the UR5's stiffest joint, wrist_3, is 111.8 rad/s. Sized from the
+effort limit alone, the UR3 of example-robot-data (which carries the UR10's efforts) came out at
+140-225 rad/s: a servo that saturates its effort at those gains loses the implicit damping and
+chatters (+-effort every step, "tracking error" stops in 8 of 30 picks)."""
+
+
+def _joint_inertias(robot: Robot) -> np.ndarray:
+    """Diagonal of the joint-space inertia at the home pose, armature included."""
+    q = robot.configuration(0.0, 0.0, 0.0)
+    return np.diag(pin.crba(robot.model, robot.model.createData(), q)) + ARMATURE
+
+
+def _servo_gains(robot: Robot, joint_index: int, inertia: float) -> tuple[float, float]:
+    """Position-servo stiffness and damping, sized from the joint's effort limit, an arm servo
+    capped at SERVO_MAX_RAD_S for its inertia."""
     effort = robot.limits.effort[joint_index]
     name = robot.joint_names[joint_index]
-    kp = 40.0 * effort if name.startswith("base") else 30.0 * effort
-    kv = 0.15 * kp if name.startswith("base") else 0.1 * kp
-    return kp, kv
+    if name.startswith("base"):
+        kp = 40.0 * effort
+        return kp, 0.15 * kp
+    kp = min(30.0 * effort, inertia * SERVO_MAX_RAD_S**2)
+    return kp, 0.1 * kp
 
 
 def _body_frames(model: pin.Model, geom_model: pin.GeometryModel) -> dict[int, int]:
@@ -96,6 +113,7 @@ def add_robot_to_spec(spec: mujoco.MjSpec, robot: Robot) -> None:
     """Add bodies, joints, geoms, the TCP site, position actuators and SRDF contact exclusions."""
     model, geom_model = robot.model, robot.geom_model
     frames = _body_frames(model, geom_model)
+    inertias = _joint_inertias(robot)
     bodies: dict[int, object] = {}
     world_frames: dict[int, pin.SE3] = {}  # placement of each body frame in its joint frame
     for fid in sorted(frames):
@@ -117,7 +135,7 @@ def add_robot_to_spec(spec: mujoco.MjSpec, robot: Robot) -> None:
         arm = not model.names[j].startswith("base")
         body.gravcomp = 1.0 if arm else 0.0
         if is_joint_body:
-            _add_joint(spec, body, robot, j)
+            _add_joint(spec, body, robot, j, inertias)
             inertia = model.inertias[j]
             body.mass = inertia.mass
             body.ipos = inertia.lever.tolist()
@@ -142,7 +160,7 @@ def add_robot_to_spec(spec: mujoco.MjSpec, robot: Robot) -> None:
         spec.add_exclude(bodyname1=a, bodyname2=b)
 
 
-def _add_joint(spec: mujoco.MjSpec, body, robot: Robot, j: int) -> None:
+def _add_joint(spec: mujoco.MjSpec, body, robot: Robot, j: int, inertias: np.ndarray) -> None:
     model = robot.model
     short = model.joints[j].shortname().removeprefix("JointModel")
     name = model.names[j]
@@ -165,7 +183,7 @@ def _add_joint(spec: mujoco.MjSpec, body, robot: Robot, j: int) -> None:
     joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
     joint.armature = ARMATURE
     joint.damping = [JOINT_DAMPING, 0.0, 0.0]
-    kp, kv = _servo_gains(robot, idx)
+    kp, kv = _servo_gains(robot, idx, float(inertias[idx]))
     act = spec.add_actuator(name=name, target=name)
     act.trntype = mujoco.mjtTrn.mjTRN_JOINT
     act.set_to_position(kp=kp, kv=kv)
