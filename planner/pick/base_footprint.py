@@ -12,6 +12,8 @@ arm-only checkers that hold the chassis and bin as exact boxes (`pick_planner.ar
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -39,14 +41,32 @@ def _half_extents() -> np.ndarray:
     return np.array([hx, hy])
 
 
+_STATIC: dict[int, tuple[weakref.ref, np.ndarray, np.ndarray]] = {}
+
+
+def _static_points(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Centres and radii of the occupied cells of the scene's static obstacles in the base's
+    band, rasterised once per scene (an episode builds hundreds of checkers: 21 ms each)."""
+    hit = _STATIC.get(id(scene))
+    if hit is not None and hit[0]() is scene:
+        return hit[1], hit[2]
+    grid = floor_occupancy(scene, CELL_M, BASE_BAND_M)
+    cells = np.argwhere(grid.blocked)
+    pts = grid.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
+    radii = np.full(len(pts), CELL_M * np.sqrt(2) / 2)
+    pts.setflags(write=False)
+    radii.setflags(write=False)
+    for key in [k for k, v in _STATIC.items() if v[0]() is None]:
+        del _STATIC[key]
+    _STATIC[id(scene)] = (weakref.ref(scene), pts, radii)
+    return pts, radii
+
+
 class FootprintChecker:
     """Validity of base poses (x, y, yaw) = columns 0..2 of whole-body configurations."""
 
     def __init__(self, scene: Scene, hanging: list[Fruit], margin: float = FOOTPRINT_MARGIN_M):
-        grid = floor_occupancy(scene, CELL_M, BASE_BAND_M)
-        cells = np.argwhere(grid.blocked)
-        pts = grid.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
-        radii = np.full(len(pts), CELL_M * np.sqrt(2) / 2)
+        pts, radii = _static_points(scene)
         low = [f for f in hanging if f.pos[2] - f.radius < BASE_BAND_M[1]]
         self.low_fruit = tuple(low)
         """The fruit low enough for the chassis to hit (hanging low, or fallen)."""
