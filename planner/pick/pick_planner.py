@@ -120,6 +120,7 @@ class PickPlanner(StanceSearch):
             for b in scene.bins
         ]
         self._queries = 0
+        self._static_world: list[Primitive] | None = None
         f = scene.floor
         self._floor = Primitive(
             "floor",
@@ -137,9 +138,13 @@ class PickPlanner(StanceSearch):
         """Base plans made while choosing the last stance, by goal (reused to drive there)."""
 
     def _obstacles(self, hanging: list[Fruit], target: Fruit | None) -> list[Primitive]:
+        """The world grown by OBSTACLE_MARGIN_M: the static part (scene, ground bins, floor
+        slab) grown once, the fruit hanging other than `target` now."""
+        if self._static_world is None:
+            static = [*self.scene.primitives, *self._bins, self._floor]
+            self._static_world = [inflated(p, OBSTACLE_MARGIN_M) for p in static]
         others = [fruit_obstacle(f) for f in hanging if target is None or f.name != target.name]
-        world = [*self.scene.primitives, *self._bins, self._floor, *others]
-        return [inflated(p, OBSTACLE_MARGIN_M) for p in world]
+        return [*self._static_world, *(inflated(p, OBSTACLE_MARGIN_M) for p in others)]
 
     def _cached(self, key: tuple, build):
         """Checkers are pure functions of their world; the same world asked again (the same
