@@ -12,6 +12,7 @@ arm-only checkers that hold the chassis and bin as exact boxes (`pick_planner.ar
 
 from __future__ import annotations
 
+import itertools
 import weakref
 
 import numpy as np
@@ -80,18 +81,22 @@ class FootprintChecker:
         self.reach = float(np.hypot(*self.half) + (radii.max() if len(radii) else 0.0))
 
     def _near(self, poses: np.ndarray):
-        """For each pose with occupied points within reach: (k, |point| in the pose's frame
-        (n, 2), their radii (n, 1))."""
-        if self.tree is None:
-            return
+        """Every (pose, occupied point within reach) pair at once: the pose index of each pair,
+        the point's |x|, |y| in the pose's frame and its radius; None when there is none."""
+        if self.tree is None or len(poses) == 0:
+            return None
         near = self.tree.query_ball_point(poses[:, :2], self.reach)
-        for k, idx in enumerate(near):
-            if not idx:
-                continue
-            c, s = np.cos(poses[k, 2]), np.sin(poses[k, 2])
-            d = self.points[idx] - poses[k, :2]
-            local = np.abs(np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]]))
-            yield k, local, self.radii[idx][:, None]
+        counts = np.fromiter((len(i) for i in near), dtype=np.int64, count=len(near))
+        total = int(counts.sum())
+        if total == 0:
+            return None
+        idx = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=total)
+        owner = np.repeat(np.arange(len(poses)), counts)
+        c, s = np.cos(poses[:, 2])[owner], np.sin(poses[:, 2])[owner]
+        d = self.points[idx] - poses[owner, :2]
+        lx = np.abs(c * d[:, 0] + s * d[:, 1])
+        ly = np.abs(-s * d[:, 0] + c * d[:, 1])
+        return owner, lx, ly, self.radii[idx]
 
     def clearance_poses(self, poses: np.ndarray) -> np.ndarray:
         """poses (N, >=3): the smallest box distance from the grown rectangle at (x, y, yaw) to
@@ -99,16 +104,22 @@ class FootprintChecker:
         deep); +inf where nothing is within reach. Negative exactly where `valid_poses` is False."""
         poses = np.atleast_2d(poses)
         out = np.full(len(poses), np.inf)
-        for k, local, r in self._near(poses):
-            out[k] = float(np.min(np.max(local - self.half - r, axis=1)))
+        near = self._near(poses)
+        if near is not None:
+            owner, lx, ly, r = near
+            gap = np.maximum(lx - self.half[0] - r, ly - self.half[1] - r)
+            np.minimum.at(out, owner, gap)
         return out
 
     def valid_poses(self, poses: np.ndarray) -> np.ndarray:
         """poses (N, >=3): True where the rectangle at (x, y, yaw) touches no occupied point."""
         poses = np.atleast_2d(poses)
         out = np.ones(len(poses), dtype=bool)
-        for k, local, r in self._near(poses):
-            out[k] = not np.any(np.all(local < self.half + r, axis=1))
+        near = self._near(poses)
+        if near is not None:
+            owner, lx, ly, r = near
+            inside = (lx < self.half[0] + r) & (ly < self.half[1] + r)
+            out[owner[inside]] = False
         return out
 
 
@@ -144,10 +155,18 @@ class WholeBodyChecker:
     def edges_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
         a, b = np.atleast_2d(a), np.atleast_2d(b)
         ok = self.arm_vs_world.edges_valid(a, b, resolution)
-        for k in np.flatnonzero(ok):
+        todo = np.flatnonzero(ok)
+        if len(todo) == 0:
+            return ok
+        samples, owner = [], []
+        for k in todo:  # every base pose of every edge, checked in one call
             n = max(1, int(np.ceil(np.max(np.abs(b[k, :3] - a[k, :3])) / resolution)))
             ts = np.linspace(0.0, 1.0, n + 1)[:, None]
-            ok[k] = bool(self.footprint.valid_poses(a[k] + ts * (b[k] - a[k])).all())
+            samples.append(a[k] + ts * (b[k] - a[k]))
+            owner.append(np.full(n + 1, k))
+        valid = self.footprint.valid_poses(np.concatenate(samples))
+        bad = np.concatenate(owner)[~valid]
+        ok[bad] = False
         return ok
 
     def escape_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
