@@ -9,6 +9,7 @@ from collections import Counter
 from typing import TYPE_CHECKING
 
 from picksim.planner.pick.reach_oracle import reason_class as stance_reason_class
+from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim.evaluation.eval_stats import GroupSummary, PairedDiff, paired, summarise, wilson
 
 if TYPE_CHECKING:
@@ -214,6 +215,7 @@ def render_report(
         "# picksim evaluation report",
         "",
         f"Scenes {', '.join(s['scenes'])}; seeds {s['seeds']}; planners {', '.join(s['planners'])};"
+        f" robot {s.get('robot', DEFAULT_ROBOT)};"
         f" sway {', '.join(f'{x:g}' for x in s['sways'])} m; fruit cap {s['fruits'] or 'none'}.",
         f"{len(rows)} episodes; git {prov.get('git_revision', '?')}; host "
         f"{prov.get('host', {}).get('cpu', '?')} ({prov.get('host', {}).get('cores', '?')} cores);"

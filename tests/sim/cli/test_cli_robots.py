@@ -50,3 +50,13 @@ def test_render_puts_the_chosen_robot_in_the_picture(tmp_path):
         pictures[name] = mpimg.imread(out)
     assert pictures["ur3"].mean() > 0.4  # lit, not the near-black unlit render
     assert np.abs(pictures["ur3"] - pictures["ur5"]).max() > 0.2  # the arm differs
+
+
+def test_the_report_names_the_robot():
+    from picksim.sim.evaluation.eval_report import render_report
+
+    settings = {"settings": {"scenes": ["orchard"], "seeds": "0:1", "planners": ["de-astar"],
+                             "sways": [0.0], "fruits": None}}  # fmt: skip
+    assert "robot ur5;" in render_report([], settings, [])
+    settings["settings"]["robot"] = "ur10"
+    assert "robot ur10;" in render_report([], settings, [])
