@@ -153,6 +153,13 @@ def load_arm_file(path: Path) -> ArmDescription:
     limits = doc.get("limits", {})
     if not isinstance(limits, dict) or set(limits) - set(LIMIT_KEYS):
         raise RobotFileError(f"robot file {path}: 'limits' keys must be among {LIMIT_KEYS}")
+    limit_values = {k: _vector(limits, k, ARM_DOF, path) for k in limits}
+    for key in ("velocity", "acceleration", "effort"):
+        if key in limit_values and min(limit_values[key]) <= 0:
+            raise RobotFileError(f"robot file {path}: limits.{key} must be > 0")
+    if "lower" in limit_values and "upper" in limit_values:
+        if any(lo >= hi for lo, hi in zip(limit_values["lower"], limit_values["upper"])):
+            raise RobotFileError(f"robot file {path}: limits.lower must be below limits.upper")
     counts = doc.get("sphere_counts", {})
     if not isinstance(counts, dict) or not all(
         isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 32 for v in counts.values()
@@ -171,7 +178,7 @@ def load_arm_file(path: Path) -> ArmDescription:
         flange=_name(doc.get("flange", "tool0"), path),
         mount_xyz=_vector(mount, "xyz", 3, path, (0.15, 0.0, 0.60)),  # type: ignore[arg-type]
         mount_rpy=_vector(mount, "rpy", 3, path, (0.0, 0.0, 0.0)),  # type: ignore[arg-type]
-        limits={k: _vector(limits, k, ARM_DOF, path) for k in limits},
+        limits=limit_values,
         sphere_counts=dict(counts),
         drop_geoms=tuple(drop),
         source=str(path),

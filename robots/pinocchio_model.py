@@ -110,10 +110,15 @@ def _arm_model(arm: ArmDescription) -> tuple[pin.Model, pin.GeometryModel]:
         raise ArmModelError(
             f"{arm.name}: the URDF has no frame {arm.flange!r} to mount the tool on"
         )
-    for key, target in (("lower", "lowerPositionLimit"), ("upper", "upperPositionLimit"),
-                        ("velocity", "velocityLimit"), ("effort", "effortLimit")):  # fmt: skip
-        if key in arm.limits:
-            setattr(model, target, np.array(arm.limits[key], dtype=float))
+    limits = {k: np.array(v, dtype=float) for k, v in arm.limits.items()}
+    if "lower" in limits:
+        model.lowerPositionLimit = limits["lower"]
+    if "upper" in limits:
+        model.upperPositionLimit = limits["upper"]
+    for key, name in (("velocity", "VelocityLimit"), ("effort", "EffortLimit")):
+        if key in limits:  # symmetric: Pinocchio 4 keeps a lower and an upper bound
+            setattr(model, f"upper{name}", limits[key])
+            setattr(model, f"lower{name}", -limits[key])
     # e.g. the UR ee_link carries a 1 cm placeholder box; the suction tool replaces it.
     for obj in list(geom_model.geometryObjects):
         if obj.name.startswith(arm.drop_geoms):

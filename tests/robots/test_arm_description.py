@@ -75,6 +75,8 @@ def test_mount_pose_moves_the_arm(tmp_path: Path) -> None:
         ({"home_q": None}, "missing field 'home_q'"),
         ({"wheels": 4}, "unknown field(s) wheels"),
         ({"limits": {"speed": [1] * 6}}, "'limits' keys must be among"),
+        ({"limits": {"velocity": [1, 1, 1, 0, 1, 1]}}, "limits.velocity must be > 0"),
+        ({"limits": {"lower": [0] * 6, "upper": [1, 1, 1, 1, 1, 0]}}, "lower must be below"),
         ({"mount": {"xyz": [0, 0]}}, "'xyz' must be 3 finite numbers"),
         ({"sphere_counts": {"base_link": 0}}, "'sphere_counts' must map links to 1..32"),
         ({"name": "a b"}, "bad name 'a b'"),

@@ -2,6 +2,8 @@
 every built-in robot (the Menagerie-style checks: compiles, holds its start pose, the two
 simulators agree)."""
 
+import json
+
 import mujoco
 import numpy as np
 import pytest
@@ -10,10 +12,27 @@ from picksim.robots.mujoco_builder import add_robot_to_spec
 from picksim.robots.robot import load_robot
 from picksim.robots.ur_source import UR_MODELS
 
+ROBOT_FILE = {
+    "name": "tilted-ur5",
+    "urdf": "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf",
+    "srdf": "package://example-robot-data/robots/ur_description/srdf/ur5.srdf",
+    "mount": {"xyz": [0.12, 0.03, 0.62], "rpy": [0.0, 0.0, 0.4]},
+    "home_q": [0.0, -2.2, 2.3, -1.67, -1.5708, 0.0],
+    "reach_q": [-0.22, -1.24, 1.73, -3.63, -1.35, 0.0],
+    "limits": {"velocity": [2.0, 2.0, 2.5, 3.0, 3.0, 3.0]},
+}
+"""A robot file with a turned, shifted mount and limit overrides: the same checks hold."""
 
-@pytest.fixture(scope="module", params=UR_MODELS)
-def robot(request):
-    return load_robot(request.param)
+
+@pytest.fixture(scope="module", params=(*UR_MODELS, "file"))
+def robot(request, tmp_path_factory):
+    if request.param != "file":
+        return load_robot(request.param)
+    path = tmp_path_factory.mktemp("robot") / "tilted_ur5.json"
+    path.write_text(json.dumps(ROBOT_FILE))
+    robot = load_robot(str(path))
+    assert np.allclose(robot.limits.velocity[3:], ROBOT_FILE["limits"]["velocity"])
+    return robot
 
 
 @pytest.fixture(scope="module")
