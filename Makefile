@@ -14,7 +14,7 @@ EXTRAS := .[test,ray,baselines]
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	($(BIN)/pip install --quiet uv && \
-	  $(BIN)/uv pip install --quiet --native-tls --python $(BIN)/python -e '$(EXTRAS)') || \
+	  $(BIN)/uv pip install --quiet --native-tls --compile-bytecode --python $(BIN)/python -e '$(EXTRAS)') || \
 	  ($(BIN)/pip install --quiet --upgrade pip && $(BIN)/pip install --quiet -e '$(EXTRAS)')
 	$(BIN)/picksim warm
 	touch $(STAMP)
