@@ -60,3 +60,12 @@ def test_the_report_names_the_robot():
     assert "robot ur5;" in render_report([], settings, [])
     settings["settings"]["robot"] = "ur10"
     assert "robot ur10;" in render_report([], settings, [])
+
+
+def test_robots_show_checks_a_robot_file(tmp_path, capsys):
+    from tests.robots.test_arm_description import ur10_file
+
+    assert main(["robots", "--show", str(ur10_file(tmp_path))]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("my-ur10 ") and "reach 1.24 m" in out
+    assert "spheres 9 links, 49 spheres" in out
