@@ -49,11 +49,8 @@ rerun.
 
 from __future__ import annotations
 
-import re
 import zlib
-from collections import Counter
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -66,6 +63,20 @@ from picksim.planner.pick.batch_ik import BatchIK
 from picksim.planner.pick.cartesian import POINT_SPACING_M
 from picksim.planner.pick.pick_planner import PickPlanner
 from picksim.planner.pick.reach_candidates import oracle_candidates, point_distances
+from picksim.planner.pick.reach_verdict import (
+    FOLDED_IN_COLLISION,
+    IN_COLLISION,
+    LINE_IK,
+    LINE_IN_COLLISION,
+    LINE_JUMP,
+    NO_IK,
+    OFF_FLOOR,
+    FruitReach,
+    SearchTally,
+    reachable,
+    reason_class,
+    unreachable,
+)
 from picksim.planner.pick.stance import (
     arm_seeds,
     check_candidate,
@@ -88,65 +99,6 @@ FIRST_CHUNK, MAX_CHUNK = 32, 512
 """Candidates are solved in batches, growing from the first (cheap early exits) to the last."""
 PRUNE_TOLERANCE_M = 2e-3
 """Slack in the exact pruning for IK residuals (1e-4 m and rad at most)."""
-NO_IK = "no IK solution for the pre-grasp"
-OFF_FLOOR = "base stance is off the floor"
-IN_COLLISION = "pre-grasp configuration in collision"
-FOLDED_IN_COLLISION = "the base cannot stand there with the arm folded"
-LINE_IK = "approach line: IK failed on the line at #/#"
-LINE_JUMP = "approach line: joint jump of # rad on the line"
-LINE_IN_COLLISION = "approach line in collision"
-"""The reasons (as `reason_class` gives them) of the stance search's tests that the oracle runs
-on whole batches itself (tests/planner/test_reach_oracle.py holds them to check_candidate's)."""
-LEVEL_NAMES = (
-    "fast-search candidates",
-    "axes, base behind",
-    "axes, near base seeds",
-    "axes, all base seeds",
-    "axes, extra arm seeds",
-)
-
-
-@dataclass
-class FruitReach:
-    """The oracle's answer for one fruit (`why`: the stance found, or the failure counts)."""
-
-    name: str
-    reachable: bool
-    why: dict = field(default_factory=dict)
-    q: np.ndarray | None = None
-    """The stance found (whole-body pre-grasp), exactly (`why` holds it rounded)."""
-    axis: np.ndarray | None = None
-
-    def as_dict(self) -> dict:
-        return {"name": self.name, "reachable": self.reachable, "why": self.why}
-
-
-def reason_class(reason: str) -> str:
-    """A failure reason without its particulars (numbers, parenthesised details)."""
-    text = re.sub(r"\([^)]*\)", "", reason)
-    text = re.sub(r"\d+(\.\d+)?", "#", text)
-    return " ".join(text.split()) or "unknown"
-
-
-@dataclass
-class _Search:
-    """Counts of one fruit's search."""
-
-    reasons: Counter = field(default_factory=Counter)
-    pruned: Counter = field(default_factory=Counter)
-    seen: dict = field(default_factory=dict)
-    drives: dict = field(default_factory=dict)
-    footprints: dict = field(default_factory=dict)
-    with_target: object = None
-    """The static world with the target fruit hanging in it (driving, reaching the pre-grasp)."""
-    candidates: int = 0
-    ik_solves: int = 0
-    skipped: int = 0
-    complete: bool = True
-
-
-def _by_count(kv: tuple[str, int]) -> tuple[int, str]:
-    return (-kv[1], kv[0])
 
 
 class ReachOracle:
@@ -254,7 +206,7 @@ class ReachOracle:
             fruit, self.start[:2], self.travel, self.env, rng, arm_seeds(self.robot)
         )
 
-    def _seed_ok(self, base: tuple[float, float, float], pre: np.ndarray, st: _Search) -> bool:
+    def _seed_ok(self, base: tuple[float, float, float], pre: np.ndarray, st: SearchTally) -> bool:
         """A base seed worth an IK solve: on the floor, the folded robot's footprint free, the
         pre-grasp within the arm's reach from it."""
         x, y, yaw = base
@@ -291,7 +243,7 @@ class ReachOracle:
             return np.zeros(0, dtype=int)
         return np.unique(labels[lo[0] : hi[0], lo[1] : hi[1]])
 
-    def _drive_check(self, q: np.ndarray, st: _Search) -> str:
+    def _drive_check(self, q: np.ndarray, st: SearchTally) -> str:
         """Why the base cannot drive from the start to q's base pose ("" if it can), with the
         target hanging, as the stance search asks it (remembered per pose: candidates often
         share their base). When no free cell the planner could join the pose to lies in a
@@ -305,7 +257,7 @@ class ReachOracle:
                 st.drives[key] = "" if plan.solved else plan.reason
         return st.drives[key]
 
-    def _arm_check(self, q: np.ndarray, st: _Search) -> str:
+    def _arm_check(self, q: np.ndarray, st: SearchTally) -> str:
         """The stance search's arm test: the arm clear of the chassis and its bin, and the
         pre-grasp clear of the target fruit (the arm gets there with the fruit in the way)."""
         if not self.planner.chassis_clear(q):
@@ -321,7 +273,7 @@ class ReachOracle:
         rng = np.random.default_rng([self.seed, zlib.crc32(fruit.name.encode())])
         others = [f for f in self.hanging if f.name != fruit.name]
         self.checker = self.planner.whole_body_checker(others, None)
-        st = _Search(with_target=self.planner.whole_body_checker([*others, fruit], None))
+        st = SearchTally(with_target=self.planner.whole_body_checker([*others, fruit], None))
         axis_verdict: dict[tuple, str] = {}
         batch: list[tuple] = []
         chunk = FIRST_CHUNK
@@ -350,14 +302,14 @@ class ReachOracle:
             if len(batch) >= chunk:
                 found = self._judge(batch, st)
                 if found is not None:
-                    return self._reachable(fruit, found, st)
+                    return reachable(fruit, found, st, self.robot.home_arm_q)
                 batch, chunk = [], min(2 * chunk, MAX_CHUNK)
         found = self._judge(batch, st)
         if found is not None:
-            return self._reachable(fruit, found, st)
-        return self._unreachable(fruit, st)
+            return reachable(fruit, found, st, self.robot.home_arm_q)
+        return unreachable(fruit, st)
 
-    def _judge(self, batch: list[tuple], st: _Search) -> tuple | None:
+    def _judge(self, batch: list[tuple], st: SearchTally) -> tuple | None:
         """IK for a batch of candidates at once, then the acceptance tests in candidate order:
         the first candidate that passes them all as (candidate, q), else None."""
         if not batch:
@@ -419,7 +371,7 @@ class ReachOracle:
             return batch[k], q
         return None
 
-    def _line_survivors(self, batch: list[tuple], verified: list[tuple], st: _Search) -> list:
+    def _line_survivors(self, batch: list[tuple], verified: list[tuple], st: SearchTally) -> list:
         """The verified candidates whose approach line, made by the batched `cartesian_line`,
         is made and clear of the world (the arm's spheres; check_candidate then judges the
         survivors in full): the others are counted by why not."""
@@ -445,53 +397,6 @@ class ReachOracle:
                 st.reasons[LINE_IN_COLLISION] += 1
             made = made[clear]
         return [verified[r] for r in made]
-
-    def _reachable(self, fruit: Fruit, found: tuple, st: _Search) -> FruitReach:
-        (level, bearing, tilt, axis, *_), q = found
-        return FruitReach(
-            fruit.name,
-            True,
-            q=np.asarray(q, dtype=float).copy(),
-            axis=np.asarray(axis, dtype=float).copy(),
-            why={
-                "stance": {
-                    "base": [round(float(v), 4) for v in q[:3]],
-                    "axis": [round(float(v), 4) for v in axis],
-                    "bearing_deg": round(float(np.degrees(bearing)) % 360.0, 2),
-                    "tilt_deg": round(float(np.degrees(tilt)), 2),
-                    "q": [round(float(v), 6) for v in q],
-                    "arm_motion_rad": round(
-                        float(np.linalg.norm(q[3:] - self.robot.home_arm_q)), 4
-                    ),
-                },
-                "level": LEVEL_NAMES[level],
-                "axes_pruned": sum(st.pruned.values()),
-                "candidates": st.candidates,
-                "ik_solves": st.ik_solves,
-                "seeds_skipped": st.skipped,
-            },
-        )
-
-    @staticmethod
-    def _unreachable(fruit: Fruit, st: _Search) -> FruitReach:
-        """`reasons` counts candidates by why they failed; `axes_pruned` the approach axes
-        ruled out before IK. The reason given is the commonest of the first, else of the
-        second."""
-        counts = dict(sorted(((k, v) for k, v in st.reasons.items() if v), key=_by_count))
-        axes = dict(sorted(st.pruned.items(), key=_by_count))
-        return FruitReach(
-            fruit.name,
-            False,
-            {
-                "reason": next(iter(counts), next(iter(axes), "no candidate")),
-                "reasons": counts,
-                "axes_pruned": axes,
-                "candidates": st.candidates,
-                "ik_solves": st.ik_solves,
-                "seeds_skipped": st.skipped,
-                "search": "complete" if st.complete else "budget exhausted",
-            },
-        )
 
     def run(self, fruits: int | None = None) -> list[FruitReach]:
         """Every ripe fruit of the scene, sorted by name (the first `fruits` of them, as an

@@ -10,9 +10,6 @@ import numpy as np
 import pytest
 
 from picksim.robots.arm_description import (
-    UR_ACCELERATION,
-    UR_HOME_Q,
-    UR_REACH_Q,
     UR_SPHERE_COUNTS,
     RobotFileError,
     builtin_arm,
@@ -21,25 +18,7 @@ from picksim.robots.arm_description import (
 )
 from picksim.robots.fit_spheres import input_digest
 from picksim.robots.robot import load_robot
-
-UR_DIR = "package://example-robot-data/robots/ur_description"
-
-
-def ur10_file(tmp_path: Path, **changes) -> Path:
-    doc = {
-        "name": "my-ur10",
-        "urdf": f"{UR_DIR}/urdf/ur10_robot.urdf",
-        "srdf": f"{UR_DIR}/srdf/ur5.srdf",
-        "home_q": list(UR_HOME_Q),
-        "reach_q": list(UR_REACH_Q),
-        "limits": {"acceleration": list(UR_ACCELERATION)},
-        "sphere_counts": dict(UR_SPHERE_COUNTS),
-    }
-    doc.update(changes)
-    doc = {k: v for k, v in doc.items() if v is not None}
-    path = tmp_path / "my_ur10.json"
-    path.write_text(json.dumps(doc))
-    return path
+from tests.robots.robot_files import ur10_file
 
 
 def test_a_file_with_the_ur10_inputs_is_the_ur10(tmp_path: Path) -> None:

@@ -5,7 +5,7 @@ reasons it counts on batches are check_candidate's."""
 import numpy as np
 import pytest
 
-from picksim.planner.pick import reach_oracle
+from picksim.planner.pick import reach_verdict
 from picksim.planner.pick.pick_planner import PickPlanner
 from picksim.planner.pick.reach_oracle import ReachOracle, reason_class, ripe_fruit
 from picksim.planner.pick.stance import Stance, check_candidate
@@ -49,7 +49,7 @@ def test_open_space_fruit_is_reachable(toy, toy_oracle):
     stance = out.why["stance"]
     assert len(stance["base"]) == 3 and len(stance["q"]) == 9
     assert np.linalg.norm(stance["axis"]) == pytest.approx(1.0, abs=1e-3)
-    assert out.why["level"] == reach_oracle.LEVEL_NAMES[0]  # the fast search's own candidates
+    assert out.why["level"] == reach_verdict.LEVEL_NAMES[0]  # the fast search's own candidates
 
 
 def test_boxed_and_high_fruit_are_unreachable_with_why(toy, toy_oracle):
@@ -94,7 +94,7 @@ def test_a_rare_basin_that_an_episode_found_is_found(robot):
     fruit = next(f for f in scene.fruit if f.name == "orange_0_0_1")
     out = ReachOracle(robot, scene, seed=1045).reach(fruit)
     assert out.reachable, out.why
-    assert out.why["level"] == reach_oracle.LEVEL_NAMES[4]
+    assert out.why["level"] == reach_verdict.LEVEL_NAMES[4]
 
 
 def test_same_answers_twice_and_budget_in_ik_solves(robot, trellis):
@@ -121,7 +121,7 @@ def test_batched_reasons_are_check_candidates(robot, toy, toy_oracle):
             check_candidate(ik, q, contact, axis, checker, toy_oracle.planner.base.base_ok)[1]
         )
 
-    assert why(robot.configuration(10.0, 0.0, 0.0)) == reach_oracle.OFF_FLOOR
+    assert why(robot.configuration(10.0, 0.0, 0.0)) == reach_verdict.OFF_FLOOR
     inside = robot.configuration(0.0, 1.6, 0.0, robot.reach_arm_q)  # arm reaching into the crate
     assert not checker.valid(inside[None])[0]
-    assert why(inside) == reach_oracle.IN_COLLISION
+    assert why(inside) == reach_verdict.IN_COLLISION

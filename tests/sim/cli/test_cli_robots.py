@@ -63,7 +63,7 @@ def test_the_report_names_the_robot():
 
 
 def test_robots_show_checks_a_robot_file(tmp_path, capsys):
-    from tests.robots.test_arm_description import ur10_file
+    from tests.robots.robot_files import ur10_file
 
     assert main(["robots", "--show", str(ur10_file(tmp_path))]) == 0
     out = capsys.readouterr().out

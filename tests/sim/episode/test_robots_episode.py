@@ -5,11 +5,10 @@ import json
 
 import pytest
 
-from picksim.robots.arm_description import UR_ACCELERATION, UR_HOME_Q, UR_REACH_Q, UR_SPHERE_COUNTS
 from picksim.sim.cli.main import main
 from picksim.sim.evaluation.episode_metrics import TIMING_KEYS
+from tests.robots.robot_files import ur10_file
 
-UR_DIR = "package://example-robot-data/robots/ur_description"
 ARGS = ["run", "--scene", "orchard", "--seed", "1", "--fruits", "2", "--no-record"]
 
 
@@ -38,16 +37,7 @@ def test_other_ur_arms_pick_with_no_contacts(tmp_path, name, ur10_run):
 
 
 def test_a_robot_file_of_the_ur10_gives_the_ur10_metrics(tmp_path, ur10_run):
-    robot_file = tmp_path / "my_ur10.json"
-    robot_file.write_text(json.dumps({
-        "name": "my-ur10",
-        "urdf": f"{UR_DIR}/urdf/ur10_robot.urdf",
-        "srdf": f"{UR_DIR}/srdf/ur5.srdf",
-        "home_q": list(UR_HOME_Q),
-        "reach_q": list(UR_REACH_Q),
-        "limits": {"acceleration": list(UR_ACCELERATION)},
-        "sphere_counts": UR_SPHERE_COUNTS,
-    }))  # fmt: skip
+    robot_file = ur10_file(tmp_path)  # the UR10 URDF, SRDF, poses, limits and sphere counts
     assert main([*ARGS, "--robot", str(robot_file), "--out", str(tmp_path / "file")]) == 0
     mine = _metrics(tmp_path / "file" / "metrics.json")
     assert mine.pop("robot") == "my-ur10"
