@@ -87,14 +87,6 @@ class ArmDescription:
         """Spheres asked for on `link`."""
         return self.sphere_counts.get(link, DEFAULT_SPHERES_PER_LINK)
 
-    def key(self) -> tuple:
-        """Hashable identity (the dict fields as sorted tuples): what load_robot caches on."""
-        return (
-            self.name, self.urdf, self.package_dirs, self.home_q, self.reach_q, self.srdf,
-            self.flange, self.mount_xyz, self.mount_rpy, tuple(sorted(self.limits.items())),
-            tuple(sorted(self.sphere_counts.items())), self.drop_geoms,
-        )  # fmt: skip
-
 
 def builtin_arm(model: str) -> ArmDescription:
     """The UR3, UR5 or UR10 of example-robot-data on picksim's base."""
@@ -176,7 +168,7 @@ def load_arm_file(path: Path) -> ArmDescription:
         reach_q=_vector(doc, "reach_q", ARM_DOF, path),
         srdf=srdf,
         flange=_name(doc.get("flange", "tool0"), path),
-        mount_xyz=_vector(mount, "xyz", 3, path, (0.15, 0.0, 0.60)),  # type: ignore[arg-type]
+        mount_xyz=_vector(mount, "xyz", 3, path, parts.ARM_MOUNT),  # type: ignore[arg-type]
         mount_rpy=_vector(mount, "rpy", 3, path, (0.0, 0.0, 0.0)),  # type: ignore[arg-type]
         limits=limit_values,
         sphere_counts=dict(counts),

@@ -26,7 +26,7 @@ from picksim.planner.collision.sphere_checker import SphereChecker
 from picksim.planner.collision.sphere_robot import sphere_robot_from_robot
 from picksim.robots import parts
 from picksim.robots.limits import BASE_JOINTS
-from picksim.robots.robot import Robot
+from picksim.robots.robot import Robot, mount_pairs
 from picksim.scenes.model import Primitive
 
 CHASSIS_MARGIN_M = 0.01
@@ -70,11 +70,11 @@ def self_pad(robot: Robot) -> float:
 def mount_links(robot: Robot) -> tuple[str, ...]:
     """The arm's links that sit on the pedestal: those fixed to the base (the arm's own base,
     e.g. the UR `base_link`) and the first moving link (the UR `shoulder_link`)."""
-    model, yaw_joint = robot.model, len(BASE_JOINTS)
-    links = list(robot.hull_excess)
-    on_base = [k for k in links if model.frames[robot.frame_id(k)].parentJoint == yaw_joint]
-    first = [k for k in links if model.frames[robot.frame_id(k)].parentJoint == yaw_joint + 1]
-    return tuple(on_base + first[:1])
+    yaw_joint = len(BASE_JOINTS)
+    on_base = [k for k in robot.hull_excess
+               if robot.model.frames[robot.frame_id(k)].parentJoint == yaw_joint]  # fmt: skip
+    first = mount_pairs(robot.model)[0][1]  # (mobile_base, the first moving link)
+    return (*on_base, first)
 
 
 def _placed(g: parts.PartGeom, q: np.ndarray, margin: float) -> Primitive:
