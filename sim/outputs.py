@@ -1,4 +1,5 @@
-"""Write an episode's files all-or-nothing: into a hidden staging folder, then move them in.
+"""Write files all-or-nothing: an episode's into a hidden staging folder, then moved in; any one
+file through a temporary file and a rename (`atomic_write`).
 
 A run that fails half way (bad input found late, an exception, Ctrl-C) leaves no partial
 `episode.rrd` or `metrics.json` behind.
@@ -37,6 +38,30 @@ def staged_outputs(out_dir: Path) -> Iterator[Path]:
         shutil.rmtree(stage, ignore_errors=True)
         if not ok and created:
             shutil.rmtree(out_dir, ignore_errors=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write `data` to `path` so that readers see the old file or the whole new one: through a
+    temporary file in the same folder, synced, then renamed; its mode is an ordinary new
+    file's (mkstemp makes 0600). OSError if the folder is not writable."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def write_json(path: Path, payload: dict) -> None:

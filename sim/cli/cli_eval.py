@@ -23,7 +23,8 @@ from picksim.sim.cli.cli_run import add_order_argument
 from picksim.sim.errors import InputError
 from picksim.sim.evaluation.episode_job import RECORD_MODES, EpisodeSpec, check_episode_args
 from picksim.sim.evaluation.eval_backends import BACKENDS, open_backend, run_specs
-from picksim.sim.evaluation.eval_store import ResultStore, atomic_write, result_row, sort_key
+from picksim.sim.evaluation.eval_store import ResultStore, result_row, sort_key
+from picksim.sim.outputs import atomic_write
 from picksim.sim.recording.recording import DEFAULT_RATE_HZ
 from picksim.sim.robot_source import ROBOT_HELP, robot_arg
 from picksim.sim.scene_source import resolve_scene

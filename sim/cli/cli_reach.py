@@ -18,7 +18,7 @@ from pathlib import Path
 from picksim.planner.pick.reach_oracle import DEFAULT_MAX_IK_SOLVES
 from picksim.sim.errors import InputError
 from picksim.sim.evaluation.episode_job import run_reach
-from picksim.sim.evaluation.eval_store import atomic_write
+from picksim.sim.outputs import atomic_write
 from picksim.sim.scene_source import DEFAULT_SCENE, DEFAULT_SEED, resolve_scene
 
 

@@ -12,7 +12,7 @@ import io
 from pathlib import Path
 
 from picksim.sim.evaluation.eval_stats import planning_total, summarise
-from picksim.sim.evaluation.eval_store import atomic_write
+from picksim.sim.outputs import atomic_write
 
 
 def _save(fig, path: Path) -> str:

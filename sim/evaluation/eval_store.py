@@ -14,12 +14,11 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 
 from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim.errors import InputError
+from picksim.sim.outputs import atomic_write
 
 SPEC_COLUMNS = (
     "scene",
@@ -38,20 +37,6 @@ SPEC_COLUMNS = (
 included) follow."""
 LIST_KEYS = ("fruit", "bodies_touched")
 """Metrics that are lists: stored as JSON text in one column."""
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write `data` to `path` so that readers see the old file or the whole new one."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def flatten(prefix: str, value, out: dict) -> None:

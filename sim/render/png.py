@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import io
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from picksim.sim.outputs import atomic_write
 
 GRID_COLUMNS = 3
 GAP_PX = 4
@@ -41,23 +41,7 @@ def png_bytes(image: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
 def write_png(path: Path, image: np.ndarray) -> None:
-    """Write `image` to `path` through a temporary file in the same folder and a rename: the
-    file is the whole picture or absent (OSError if the folder is not writable)."""
-    path = Path(path)
-    data = png_bytes(image)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())  # as an ordinary new file (mkstemp makes it 0600)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write `image` to `path` all-or-nothing (`outputs.atomic_write`): the file is the whole
+    picture or absent (OSError if the folder is not writable)."""
+    atomic_write(Path(path), png_bytes(image))

@@ -116,12 +116,12 @@ def test_no_gl_is_exit_1_one_line_no_file(tmp_path, capsys, monkeypatch):
 
 def test_a_write_that_fails_is_exit_2_one_line_no_file(tmp_path, capsys, monkeypatch):
     require_gl()
-    from picksim.sim.render import png
+    from picksim.sim import outputs
 
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(png.tempfile, "mkstemp", refuse)
+    monkeypatch.setattr(outputs.tempfile, "mkstemp", refuse)
     out = tmp_path / "s.png"
     argv = ["render", "--scene", "shelf", "--out", str(out), "--width", "64", "--height", "48"]
     assert main(argv) == 2
