@@ -104,7 +104,8 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--limit", type=int, help="first N problems per scenario (default: all)")
     p.add_argument("--time-limit", type=float, default=5.0, help="seconds per query")
-    p.add_argument("--astar-limit", type=int, default=10, help="problems for classic astar")
+    p.add_argument("--astar-limit", type=int, default=10,
+                   help="problems for classic astar (0: none)")  # fmt: skip
     p.add_argument("--out-dir", type=Path, default=Path("out/bench_mbm"))
     p.add_argument("--mbm-dir", type=Path, default=MBM, help="folder of MBM scenario files")
     a = p.parse_args()
@@ -117,6 +118,8 @@ def main() -> int:
         part = bench(args, [OURS, "improved-astar", "rrt-connect", OMPL])
         write_csv(part, args.out)
         rows += part
+        if a.astar_limit <= 0:
+            continue
         args = _args(a.mbm_dir, scenario, a.out_dir / "astar", a.astar_limit, 1.0)
         part = bench(args, ["astar", OURS])
         write_csv(part, args.out)
@@ -124,8 +127,9 @@ def main() -> int:
     print("\n" + summary(rows))
     print("\ntargets (same run, same checker):\n" + targets(rows, names))
     print("\nablation (de-astar's own stages):\n" + ablation(rows, names))
-    print(f"\nclassic lattice A* vs de-astar, first {a.astar_limit} problems, 1 s budget:")
-    print(summary(classic))
+    if classic:
+        print(f"\nclassic lattice A* vs de-astar, first {a.astar_limit} problems, 1 s budget:")
+        print(summary(classic))
     print(f"\nCSV files in {a.out_dir}")
     return 0
 

@@ -28,6 +28,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import math
@@ -266,6 +267,8 @@ class LatticeAStar:
         if reason:
             return PlanResult.failed(Status.BAD_INPUT, reason, dof, planner=self.name)
         checker = CountingChecker(problem.checker)
+        # the search trusts its roots (the compiled one checks no edge's endpoints again)
+        problem = dataclasses.replace(problem, goals=problem.goals[checker.valid(problem.goals)])
         lat = _Lattice(checker, np.vstack([problem.start, problem.goals]), opts)
         b = problem.budget
         max_exp = math.inf if b.max_expansions is None else b.max_expansions

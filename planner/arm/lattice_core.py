@@ -5,7 +5,7 @@ Why: profiled on the MBM box problems, the Python search spent 85-88% of its tim
 checks (heap tuples, dict lookups, ~10 us of call overhead per checker call, per pop). Here the
 OPEN lists are binary heaps over arrays, the closed sets and the node-validity cache are
 open-addressing hash tables, and configurations go straight to the sphere kernels
-(`collision.sphere_batch._distance`) of every model in turn.
+(`collision.sphere_models`) of every model in turn.
 
 It is the same search as `lattice_astar._Side` / `LatticeAStar._search`, step for step: the
 same entries in the same order (OPEN is ordered by (f, h, key, parent), a total order, so any
@@ -22,7 +22,12 @@ import time
 import numba as nb
 import numpy as np
 
-from picksim.planner.collision.sphere_batch import _distance, _scratch, _unpack
+from picksim.planner.collision.sphere_models import (
+    edge_interior_ok,
+    edge_samples,
+    models,
+    valid_all,
+)
 
 SOLVED, NO_PATH, BUDGET = 0, 1, 2
 """Status codes of `search`."""
@@ -177,66 +182,6 @@ def _pop(hf, hi, hn, s):
         i = m
 
 
-# --- checks over every sphere model ------------------------------------------------------
-
-
-@nb.njit(cache=True)
-def _models(floats, ints, foffs, ioffs):
-    robots = [_unpack(floats[foffs[0] : foffs[1]], ints[ioffs[0] : ioffs[1]])]
-    scratch = [_scratch(robots[0])]
-    for m in range(1, len(foffs) - 1):
-        robots.append(_unpack(floats[foffs[m] : foffs[m + 1]], ints[ioffs[m] : ioffs[m + 1]]))
-        scratch.append(_scratch(robots[m]))
-    return robots, scratch
-
-
-@nb.njit(cache=True)
-def _valid(q, robots, scratch):
-    """q (1, dof) valid in every model."""
-    for m in range(len(robots)):
-        if _distance(q, 0, robots[m], scratch[m], 0.0) < 0.0:
-            return False
-    return True
-
-
-@nb.njit(cache=True)
-def _samples(a, b, resolution):
-    span = 0.0
-    for d in range(len(a)):
-        span = max(span, abs(b[d] - a[d]))
-    return np.int64(np.ceil(span / resolution)) + 1
-
-
-@nb.njit(cache=True)
-def _edge_ok(a, b, resolution, robots, scratch, q):
-    """Every sample of a -> b valid; endpoints, then coarse to fine (as `sphere_batch.edges`)."""
-    span = 0.0
-    for d in range(len(a)):
-        span = max(span, abs(b[d] - a[d]))
-    if not np.isfinite(span):
-        return False
-    segments = max(np.int64(np.ceil(span / resolution)), 1)
-    q[0, :] = a
-    if not _valid(q, robots, scratch):
-        return False
-    q[0, :] = b
-    if not _valid(q, robots, scratch):
-        return False
-    step = 1
-    while step < segments:
-        step *= 2
-    step //= 2
-    while step >= 1:
-        for k in range(step, segments, 2 * step):
-            t = k / segments
-            for d in range(len(a)):
-                q[0, d] = a[d] + (b[d] - a[d]) * t
-            if not _valid(q, robots, scratch):
-                return False
-        step //= 2
-    return True
-
-
 # --- the search ----------------------------------------------------------------------------
 
 
@@ -296,7 +241,7 @@ def search(roots, step, klo, khi, strides, total, moves, costs, weight, radius, 
     goals = roots[1:]. Returns (status, path, expansions, configurations checked) and the
     node-validity table (nk, nv, nn), which a second search may reuse."""
     dof = roots.shape[1]
-    robots, scratch = _models(floats, ints, foffs, ioffs)
+    robots, scratch = models(floats, ints, foffs, ioffs)
     q = np.empty((1, dof))
     qv = np.empty(dof)
     targets = (roots[1:], roots[:1])
@@ -352,12 +297,12 @@ def search(roots, step, klo, khi, strides, total, moves, costs, weight, radius, 
                 if known < 0.0:
                     checked += 1
                     q[0, :] = qv
-                    ok = _valid(q, robots, scratch)
+                    ok = valid_all(q, robots, scratch)
                     nk, nv, nn = _put(nk, nv, nn, key, 1.0 if ok else 0.0)
                     if not ok:
                         continue
-                checked += _samples(sf[s, pu, 1:], qv, resolution)
-                if not _edge_ok(sf[s, pu, 1:], qv, resolution, robots, scratch, q):
+                checked += edge_samples(sf[s, pu, 1:], qv, resolution)
+                if not edge_interior_ok(sf[s, pu, 1:], qv, resolution, robots, scratch, q):
                     continue
             u, sf, si = _close(sf, si, sn, s, key, pu, gv, move, roots, step, moves)
             ik, iv, inn = _put(ik, iv, inn, key * 2 + s, u)
@@ -377,12 +322,12 @@ def search(roots, step, klo, khi, strides, total, moves, costs, weight, radius, 
                     if _get(nk, nv, kj, -1.0) < 0.0:
                         checked += 1
                         q[0, :] = qs[j]
-                        free = 1.0 if _valid(q, robots, scratch) else 0.0
+                        free = 1.0 if valid_all(q, robots, scratch) else 0.0
                         nk, nv, nn = _put(nk, nv, nn, kj, free)
                         if free == 0.0:
                             continue
-                    checked += _samples(sf[s, u, 1:], qs[j], resolution)
-                    if not _edge_ok(sf[s, u, 1:], qs[j], resolution, robots, scratch, q):
+                    checked += edge_samples(sf[s, u, 1:], qs[j], resolution)
+                    if not edge_interior_ok(sf[s, u, 1:], qs[j], resolution, robots, scratch, q):
                         continue
                     bk, bv, bn = _put(bk, bv, bn, kj * 2 + s, g[j])
                 hf, hi = _push(hf, hi, hn, s, g[j] + weight * h[j], h[j], g[j], kj, u, idx[j])
@@ -397,8 +342,8 @@ def search(roots, step, klo, khi, strides, total, moves, costs, weight, radius, 
         near, dist = nearest(sf[o, :, 1:], sn[o], qu, radius, best - sf[s, u, 0], shots)
         good = np.zeros(len(near), np.bool_)
         for j in range(len(near)):
-            checked += _samples(qu, sf[o, near[j], 1:], resolution)
-            good[j] = _edge_ok(qu, sf[o, near[j], 1:], resolution, robots, scratch, q)
+            checked += edge_samples(qu, sf[o, near[j], 1:], resolution)
+            good[j] = edge_interior_ok(qu, sf[o, near[j], 1:], resolution, robots, scratch, q)
         for j in range(len(near)):
             if not good[j]:
                 continue

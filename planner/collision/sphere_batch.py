@@ -106,7 +106,7 @@ def _unpack(f, i):
     return lower, upper, chain, pjoint, plocal.reshape((npt, 3)), groups, env, f[at], f[at + 1]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _distance(qs, n, robot, scratch, best):
     """Signed distance of configuration `qs[n]`, capped at `best`; when `best` is 0 only its sign
     (0 free, -1 collision); -inf when q is not finite or outside the limits. `robot` is

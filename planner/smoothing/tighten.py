@@ -42,7 +42,9 @@ from picksim.planner.arm.problem import (
     Status,
     with_overrides,
 )
+from picksim.planner.collision.sphere_checker import packed_models
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
+from picksim.planner.smoothing.pull_core import pull_level
 from picksim.planner.smoothing.shortcut import EdgeChecks, greedy_pass
 
 
@@ -144,18 +146,31 @@ def pull_rounds(path: np.ndarray, checker: CountingChecker, opts: TightenOptions
     for level, max_segment in enumerate(opts.max_segments):
         if level:
             history = subdivide(history, split_counts(history[-1], max_segment))
-        p = history[-1].copy()
-        fresh = np.ones(len(p), dtype=bool)  # moved, or a neighbour moved, since its last try
-        rows = []
-        for _ in range(opts.tighten_rounds):
-            moved = _pull(p, fresh, checker, opts, 1)
-            moved = _pull(p, fresh, checker, opts, 2) or moved
-            if not moved:
-                break
-            rows.append(p.copy())
-        if rows:
-            history = np.concatenate([history, np.array(rows)])
+        rows = _level_rounds(history[-1].copy(), checker, opts)
+        if len(rows):
+            history = np.concatenate([history, rows])
     return history
+
+
+def _level_rounds(p: np.ndarray, checker: CountingChecker, opts: TightenOptions) -> np.ndarray:
+    """(R, K, dof): p after each pulling round of one level that moved something; compiled
+    (`pull_core`) when the checker is made of sphere models, else the batched `_pull`."""
+    packed = packed_models(checker.inner)
+    if packed is not None and opts.tighten_rounds > 0:
+        fractions = np.asarray(opts.fractions, dtype=float)
+        rows, asked = pull_level(p, opts.tighten_rounds, fractions, opts.screen_resolution,
+                                 *packed)  # fmt: skip
+        checker.count += int(asked)
+        return rows
+    fresh = np.ones(len(p), dtype=bool)  # moved, or a neighbour moved, since its last try
+    rows = []
+    for _ in range(opts.tighten_rounds):
+        moved = _pull(p, fresh, checker, opts, 1)
+        moved = _pull(p, fresh, checker, opts, 2) or moved
+        if not moved:
+            break
+        rows.append(p.copy())
+    return np.array(rows).reshape(len(rows), *p.shape)
 
 
 def settle(history: np.ndarray, checker: CountingChecker, resolution: float) -> np.ndarray | None:

@@ -1,0 +1,69 @@
+"""Compiled checks over every sphere model of a packed checker (`sphere_checker.packed_models`:
+a `SphereChecker`, or an `AllOf` of several): one configuration, the interior of an edge.
+
+For compiled planner stages that check configurations one at a time (the lattice search,
+tightening's pulls): a configuration is valid when it is valid in every model.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from picksim.planner.collision.sphere_batch import _distance, _scratch, _unpack
+
+
+@nb.njit(cache=True)
+def models(floats, ints, foffs, ioffs):
+    """The unpacked models and a scratch buffer for each."""
+    robots = [_unpack(floats[foffs[0] : foffs[1]], ints[ioffs[0] : ioffs[1]])]
+    scratch = [_scratch(robots[0])]
+    for m in range(1, len(foffs) - 1):
+        robots.append(_unpack(floats[foffs[m] : foffs[m + 1]], ints[ioffs[m] : ioffs[m + 1]]))
+        scratch.append(_scratch(robots[m]))
+    return robots, scratch
+
+
+@nb.njit(cache=True)
+def valid_all(q, robots, scratch):
+    """q (1, dof) valid in every model."""
+    for m in range(len(robots)):
+        if _distance(q, 0, robots[m], scratch[m], 0.0) < 0.0:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def edge_samples(a, b, resolution):
+    """The configurations an edge check of a -> b is asked about (endpoints included, as
+    `CountingChecker` counts them; `edge_interior_ok` evaluates only the interior ones)."""
+    span = 0.0
+    for d in range(len(a)):
+        span = max(span, abs(b[d] - a[d]))
+    return np.int64(np.ceil(span / resolution)) + 1
+
+
+@nb.njit(cache=True)
+def edge_interior_ok(a, b, resolution, robots, scratch, q):
+    """Every interior sample of a -> b (`resolution` apart in max-norm) valid, coarse to fine
+    as `sphere_batch.edges` visits them. The endpoints are not checked: the caller knows them
+    valid (an edge check is then the endpoints' validity and this). `q` (1, dof): scratch."""
+    span = 0.0
+    for d in range(len(a)):
+        span = max(span, abs(b[d] - a[d]))
+    if not np.isfinite(span):
+        return False
+    segments = max(np.int64(np.ceil(span / resolution)), 1)
+    step = 1
+    while step < segments:
+        step *= 2
+    step //= 2
+    while step >= 1:
+        for k in range(step, segments, 2 * step):
+            t = k / segments
+            for d in range(len(a)):
+                q[0, d] = a[d] + (b[d] - a[d]) * t
+            if not valid_all(q, robots, scratch):
+                return False
+        step //= 2
+    return True
