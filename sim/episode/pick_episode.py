@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from picksim.planner.pick.base_path import SAME_POSE
 from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
 from picksim.planner.pick.stance import Stance, StanceFailure
@@ -24,6 +25,7 @@ from picksim.sim.episode.approach import (
     line_duration,
 )
 from picksim.sim.episode.bin_drops import RELEASE_WAIT_S, BinDrops
+from picksim.sim.episode.blended_drive import blend, run_blend
 from picksim.sim.episode.contact_monitor import ContactMonitor
 from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
@@ -73,6 +75,8 @@ class PickEpisode(NearFruitMotions, BinDrops):
         self.in_bin: set[str] = set()
         self._remaining: list[Fruit] = []  # the fruit not tried yet (`_next_from_here`)
         self._pending: tuple[str, Stance] | None = None  # the next fruit's shared stance
+        self._from_drop = False  # the arm was left over the bin, to fold during the drive
+        self._at_pregrasp = False  # the drive ended with the arm at the pre-grasp
         self.held: str | None = None
         self.outcomes: list[FruitOutcome] = []
         self.ik_failures = 0
@@ -144,7 +148,8 @@ class PickEpisode(NearFruitMotions, BinDrops):
             stance = pending[1]  # found before the arm left the drop (`_next_from_here`)
         else:
             planned = self.visit_plan.stances.get(fruit.name) if self.visit_plan else None
-            stance = self.planner.stance(fruit, self.exec.q(), self.others(), self.rng, planned)
+            stance = self.planner.stance(fruit, self._folded_q(), self.others(), self.rng,
+                                         planned)  # fmt: skip
         if isinstance(stance, StanceFailure):
             self.ik_failures += stance.ik_failures
             out.reason = f"unreachable: {stance.reason} ({stance.candidates_tried} stances tried)"
@@ -153,9 +158,10 @@ class PickEpisode(NearFruitMotions, BinDrops):
         assert isinstance(stance, Stance)
         out.reachable = out.attempted = True
         self._event(f"{fruit.name}: stance at base {np.round(stance.q_pregrasp[:3], 2).tolist()}")
+        self._at_pregrasp = False
         stages = (
-            ("base", lambda: self.motion.drive(stance.q_pregrasp[:3], out)),
-            ("pregrasp", lambda: self._to_pregrasp(stance, out)),
+            ("base", lambda: self._drive(stance, out)),
+            ("pregrasp", lambda: "" if self._at_pregrasp else self._to_pregrasp(stance, out)),
         )
         for name, stage in stages:
             out.stage = name
@@ -228,6 +234,8 @@ class PickEpisode(NearFruitMotions, BinDrops):
         reason = ""
         if inside and self._next_from_here(fruit):
             self._event(f"{fruit.name}: the next fruit is picked from here: not going home")
+        elif inside and any(f.name != fruit.name for f in self._remaining):
+            self._from_drop = True  # the arm folds home during the next drive (`_drive`)
         else:
             reason = self.motion.move_arm(self.planner.home, out, None, "home")
             if "arm planning failed" in reason:  # as every stage: once more on a larger budget
@@ -308,6 +316,42 @@ class PickEpisode(NearFruitMotions, BinDrops):
                 reason = self.motion.move_arm(goal, out, None, "pregrasp")
         return reason
 
+    def _folded_q(self) -> np.ndarray:
+        """The robot's configuration with the arm at home: what the stance search plans the
+        drive from (the arm folds during the drive, `_drive`), so that no fruit is called
+        unreachable for a drive that folding first would allow."""
+        q = self.exec.q().copy()
+        q[self.robot.arm_slice] = self.planner.home
+        return q
+
+    def _drive(self, stance: Stance, out: FruitOutcome) -> str:
+        """The base to the stance, with the arm's fold (from the last drop) and unfold (to
+        the pre-grasp) blended into the drive where the combined motion checks free
+        (`blended_drive`); else the unfold after the drive, and then the fold before it too,
+        each on its own."""
+        goal = stance.q_pregrasp[:3]
+        q = self.exec.q()
+        if np.max(np.abs(goal - q[:3])) < SAME_POSE:
+            return ""
+        folded = self._at_home()
+        for unfold in (stance.q_pregrasp[self.robot.arm_slice], None):
+            if unfold is None and folded:
+                break
+            planned = blend(self.motion, q, goal, unfold)
+            if planned is not None:
+                what = ("fold, " if not folded else "") + ("unfold" if unfold is not None else "")
+                self._event(f"{out.name}: drive of {planned.trajectory.duration:.1f} s with the"
+                            f" arm's {what.rstrip(', ')} blended in")  # fmt: skip
+                reason = run_blend(self.motion, planned, out)
+                self._at_pregrasp = not reason and unfold is not None
+                return reason
+        if not folded:
+            reason = self.motion.move_arm(self.planner.home, out, None, "home")
+            if reason:
+                return reason
+            self.motion.arm_history.clear()
+        return self.motion.drive(goal, out)
+
     def _next_from_here(self, fruit: Fruit) -> bool:
         """Whether the fruit picked next has a stance with the base where it stands (it is
         then kept for that pick, and the arm goes from the drop straight to its pre-grasp)."""
@@ -327,7 +371,8 @@ class PickEpisode(NearFruitMotions, BinDrops):
         waiting = self._pending is not None and self._pending[0] == fruit.name
         if not waiting:
             self._pending = None
-        stuck = self.recover(None) if not (waiting or self._at_home()) else ""
+        from_drop, self._from_drop = self._from_drop, False
+        stuck = self.recover(None) if not (waiting or from_drop or self._at_home()) else ""
         if stuck:
             reason = f"not attempted: the arm could not get home ({stuck})"
             return FruitOutcome(fruit.name, not_attempted=True, stage="start", reason=reason)
