@@ -7,7 +7,7 @@ episode), picks per hour (mean and worst), base drives per picked fruit, wall ti
 raw `mj_step` time of the same simulated duration (mean and worst; recording on with
 --record). Then, per order against nearest-first on the same seeds: the cut in episode time
 (mean, worst seed) and on how many seeds it is shorter. The issue's targets are printed beside
-the figures they judge.
+the figures they judge, then the reasons of every fruit not picked.
 
 The raw `mj_step` time: the seed's world, the robot holding its start pose, 2000 steps timed,
 per step, times the episode's simulated steps. Run with --workers 1 for wall figures (two
@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -117,6 +118,15 @@ def main() -> None:
             shorter = sum(c > 0 for c in cut)
             longer = sum(c < 0 for c in cut)
             print(f"| {o} | {np.mean(cut):.1%} | {min(cut):.1%} | {shorter} / {longer} |")
+    print("\nfruit not picked, by reason (every order):\n")
+    for o in args.orders:
+        reasons = Counter(
+            f["reason"].split(" (")[0]
+            for s in range(a, b)
+            for f in by[(s, o)]["m"]["fruit"]
+            if not f["picked"]
+        )
+        print(f"{o}: " + ("; ".join(f"{n} x {why}" for why, n in reasons.most_common()) or "none"))
     print("\nper episode: seed order picked/reachable sim_s wall_s raw_mj_step_s")
     for r in rows:
         m = r["m"]
