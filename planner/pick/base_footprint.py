@@ -158,15 +158,17 @@ class WholeBodyChecker:
         todo = np.flatnonzero(ok)
         if len(todo) == 0:
             return ok
-        samples, owner = [], []
-        for k in todo:  # every base pose of every edge, checked in one call
-            n = max(1, int(np.ceil(np.max(np.abs(b[k, :3] - a[k, :3])) / resolution)))
-            ts = np.linspace(0.0, 1.0, n + 1)[:, None]
-            samples.append(a[k] + ts * (b[k] - a[k]))
-            owner.append(np.full(n + 1, k))
-        valid = self.footprint.valid_poses(np.concatenate(samples))
-        bad = np.concatenate(owner)[~valid]
-        ok[bad] = False
+        # every base pose of every edge (endpoints included), checked in one call
+        span = np.abs(b[todo, :3] - a[todo, :3]).max(axis=1)
+        n = np.maximum(np.ceil(span / resolution).astype(np.int64), 1)
+        owner = np.repeat(todo, n + 1)
+        first = np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)
+        k = np.arange(len(owner)) - first
+        ts = k * np.repeat(1.0 / n, n + 1)  # as np.linspace(0, 1, n + 1) has them
+        ts[k == np.repeat(n, n + 1)] = 1.0
+        ts = ts[:, None]
+        samples = a[owner] + ts * (b[owner] - a[owner])
+        ok[owner[~self.footprint.valid_poses(samples)]] = False
         return ok
 
     def escape_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
