@@ -9,8 +9,9 @@ are planned as every arm motion is (the fold at the start's base pose, the unfol
 goal's, so the arm never touches its own base and bin on them), and every sample of the
 combined nine-joint motion, 10 ms apart, is checked by the whole-body checker that judges
 drives (arm spheres and hull pads against the world at the base pose of that moment, the
-chassis against the floor), edge by edge at the base planner's step. When the check fails,
-the unfold is done after the drive (and then the fold before it): the old sequence.
+chassis against the floor), edge by edge at the arm planner's step (`CHECK_STEP`). When the
+check fails, the unfold is done after the drive (and then the fold before it): the old
+sequence.
 """
 
 from __future__ import annotations
@@ -21,9 +22,14 @@ import numpy as np
 
 from picksim.planner.arm.path import path_length
 from picksim.planner.arm.timing import Trajectory, time_parametrize
+from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick.base_path import EDGE_RESOLUTION
 from picksim.sim.episode.fruit_outcome import FruitOutcome
 from picksim.sim.episode.guarded_motion import FREE_SPEED_SCALE, GuardedMotion, executed
+
+CHECK_STEP = min(EDGE_RESOLUTION, DEFAULT_EDGE_RESOLUTION_RAD)
+"""The combined motion is checked at the finer of the base planner's step (m, rad) and the arm
+planner's (rad): every joint, base or arm, moves at most this much between checked samples."""
 
 
 @dataclass(frozen=True)
@@ -107,7 +113,7 @@ def blend(motion: GuardedMotion, q: np.ndarray, base_goal: np.ndarray,
     for k, tk in enumerate(t):
         pos[k], vel[k] = drive.at(float(tk))
     pos[:, arm], vel[:, arm] = _arm_at(fold, unfold, home, t, total)
-    if not np.all(whole.edges_valid(pos[:-1], pos[1:], EDGE_RESOLUTION)):
+    if not np.all(whole.edges_valid(pos[:-1], pos[1:], CHECK_STEP)):
         return None
     return Blend(Trajectory(t, pos, vel, "blended"), fold, unfold, arm_rad, plans)
 
