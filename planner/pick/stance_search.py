@@ -54,12 +54,12 @@ class StanceSearch:
         every stance for `fruit` must pass, the robot at q."""
         drive_checker = self.whole_body_checker(hanging, None)
 
-        def drive_check(stance_q: np.ndarray) -> str:
+        def drive_check(stance_q: np.ndarray, effort: int = 1) -> str:
             plan = self.base.plan(q, stance_q[:3], drive_checker)
             self._base_plans[tuple(np.round(stance_q[:3], 9))] = plan
             if not plan.solved:
                 return plan.reason
-            return self._pregrasp_reach(stance_q, hanging)
+            return self._pregrasp_reach(stance_q, hanging, effort)
 
         def arm_check(stance_q: np.ndarray) -> str:
             # The target fruit is an obstacle here: the arm moves to the pre-grasp with the
@@ -157,7 +157,7 @@ class StanceSearch:
         self.timer.add("stance", time.perf_counter() - t0)
         return out
 
-    def _pregrasp_reach(self, stance_q: np.ndarray, hanging: list[Fruit]) -> str:
+    def _pregrasp_reach(self, stance_q: np.ndarray, hanging: list[Fruit], effort: int = 1) -> str:
         """Why the arm, folded at home over the stance's base pose, has no path to the stance's
         pre-grasp ("" if it has one): the motion the episode runs once the base is there (every
         fruit, the target too, an obstacle). An IK solution can sit in a pocket of the free
@@ -165,7 +165,7 @@ class StanceSearch:
         start = np.asarray(stance_q, dtype=float).copy()
         arm = self.robot.arm_slice
         start[arm] = self.home
-        plan = self.arm_path(start, stance_q[arm], hanging, None)
+        plan = self.arm_path(start, stance_q[arm], hanging, None, None, effort)
         if plan.solved:
             return ""
         return f"no arm path from home to the pre-grasp ({plan.status.value})"
@@ -175,7 +175,8 @@ class StanceSearch:
         over the whole sphere, base seeds on rings, more arm seeds; batched IK and exact
         pruning) with the hanging fruit as obstacles, from where the robot is, on a budget
         of WIDE_IK_SOLVES; its stance is judged again by the same tests (`check_candidate`)."""
-        from picksim.planner.pick.reach_oracle import ReachOracle  # it builds on this module
+        from picksim.planner.pick.pick_planner import RETRY_EFFORT  # they build on this module
+        from picksim.planner.pick.reach_oracle import ReachOracle
 
         wide = ReachOracle(self.robot, self.scene, self.seed, self, WIDE_IK_SOLVES, hanging, q)
         found = wide.reach(fruit)
@@ -184,9 +185,12 @@ class StanceSearch:
             return StanceFailure(failure.reason, tried, failure.ik_failures)
         pos = np.asarray(fruit.pos, dtype=float)
         _, contact = pregrasp_and_contact(pos, fruit.radius, found.axis)
+        # the last candidate there is: its arm path from home is planned on RETRY_EFFORT x the
+        # budget, as every stage's second try (shelf seed 9001: the oracle's stance for
+        # orange_0_0_3 was refused for "no arm path from home (budget_exhausted)" at 1 x)
         line, why = check_candidate(
-            self.ik, found.q, contact, found.axis, tests.checker, self.base.base_ok, tests.drive,
-            tests.arm, tests.line,
+            self.ik, found.q, contact, found.axis, tests.checker, self.base.base_ok,
+            lambda stance_q: tests.drive(stance_q, RETRY_EFFORT), tests.arm, tests.line,
         )  # fmt: skip
         if line is None:  # the oracle's tests, plus the arm path from home (`drive_check`)
             return StanceFailure(f"wide search: {why}", tried, failure.ik_failures)
