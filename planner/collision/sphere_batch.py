@@ -161,25 +161,31 @@ def edges(a, b, resolution, f, i, out):
         if not np.isfinite(span):
             continue
         segments = max(int(np.ceil(span / resolution)), 1)
-        checked += 1
-        ok = _distance(a, e, robot, scratch, 0.0) >= 0.0
-        if ok:
-            checked += 1
-            ok = _distance(b, e, robot, scratch, 0.0) >= 0.0
         step = 1
         while step < segments:
             step *= 2
         step //= 2
-        while ok and step >= 1:
-            for k in range(step, segments, 2 * step):
-                t = k / segments
+        # one call site for every sample (the kernel is inlined there): the endpoints a
+        # (j = 0) and b (j = 1), then the interior coarse to fine (k = step, step + 2 step, ...)
+        ok, j, k = True, 0, step
+        while ok:
+            if j < 2:
                 for d in range(a.shape[1]):  # no temporary arrays per sample
+                    q[0, d] = a[e, d] if j == 0 else b[e, d]
+                j += 1
+            elif step < 1:
+                break
+            elif k >= segments:
+                step //= 2
+                k = step
+                continue
+            else:
+                t = k / segments
+                for d in range(a.shape[1]):
                     q[0, d] = a[e, d] + delta[d] * t
-                checked += 1
-                if _distance(q, 0, robot, scratch, 0.0) < 0.0:
-                    ok = False
-                    break
-            step //= 2
+                k += 2 * step
+            checked += 1
+            ok = _distance(q, 0, robot, scratch, 0.0) >= 0.0
         out[e] = ok
     return checked
 
