@@ -40,10 +40,30 @@ class Blend:
     trajectory: Trajectory
     fold: Trajectory | None
     unfold: Trajectory | None
-    arm_rad: float
     plans: dict[str, np.ndarray]
     """The planned paths as full configurations, by stage ("base", "home", "pregrasp"):
     what the recording shows."""
+    arm_rad: float
+    """The arm paths' joint-space length."""
+
+    @property
+    def arm_s(self) -> float:
+        """How long the arm moves (fold and unfold)."""
+        return sum(m.duration for m in (self.fold, self.unfold) if m is not None)
+
+
+def _arm_leg(motion: GuardedMotion, start: np.ndarray, goal: np.ndarray,
+             others: list) -> tuple[Trajectory, np.ndarray] | None:  # fmt: skip
+    """An arm motion from full configuration `start` to arm joints `goal`, planned and timed
+    as every arm motion (base held at start's), with its path as full configurations; None
+    when no path is planned."""
+    plan = motion.planner.arm_path(start, goal, others, None)
+    if not plan.solved:
+        return None
+    checker = motion.planner.arm_checker(start, others, None)
+    path = np.tile(start, (len(plan.waypoints), 1))
+    path[:, motion.robot.arm_slice] = plan.waypoints
+    return motion.arm_traj(plan.waypoints, FREE_SPEED_SCALE, checker), path
 
 
 def _arm_at(fold: Trajectory | None, unfold: Trajectory | None, home: np.ndarray, t: np.ndarray,
@@ -75,36 +95,24 @@ def blend(motion: GuardedMotion, q: np.ndarray, base_goal: np.ndarray,
     plan = planner.base_path(folded, base_goal, others)  # the plan the stance search made
     if not plan.solved or len(plan.waypoints) < 2:
         return None
-    whole = planner.whole_body_checker(others, None)
-    lim = robot.limits
+    drive = motion.drive_traj(folded, plan.waypoints)
     path = np.tile(folded, (len(plan.waypoints), 1))
     path[:, base] = plan.waypoints
-    free_arm = np.full(robot.nq - 3, 1e3)  # the arm stays folded on the drive's own path
-    drive = time_parametrize(path, np.r_[lim.velocity[base], free_arm],
-                             np.r_[lim.acceleration[base], free_arm], checker=whole)  # fmt: skip
-    arm_rad, fold, unfold = 0.0, None, None
-    plans = {"base": path}
-    if np.max(np.abs(q[arm] - home)) > 1e-9:
-        fold_plan = planner.arm_path(q, home, others, None)
-        if not fold_plan.solved:
+    plans, arm_rad, legs = {"base": path}, 0.0, {}
+    at_goal = folded.copy()
+    at_goal[base] = base_goal
+    todo = {"home": (q, home) if np.max(np.abs(q[arm] - home)) > 1e-9 else None,
+            "pregrasp": (at_goal, pregrasp) if pregrasp is not None else None}  # fmt: skip
+    for stage, ends in todo.items():
+        if ends is None:
+            continue
+        leg = _arm_leg(motion, ends[0], ends[1], others)
+        if leg is None:
             return None
-        checker = planner.arm_checker(q, others, None)
-        fold = motion.arm_traj(fold_plan.waypoints, FREE_SPEED_SCALE, checker)
-        arm_rad += path_length(fold_plan.waypoints)
-        plans["home"] = np.tile(q, (len(fold_plan.waypoints), 1))
-        plans["home"][:, arm] = fold_plan.waypoints
-    if pregrasp is not None:
-        at_goal = folded.copy()
-        at_goal[base] = base_goal
-        unfold_plan = planner.arm_path(at_goal, pregrasp, others, None)
-        if not unfold_plan.solved:
-            return None
-        checker = planner.arm_checker(at_goal, others, None)
-        unfold = motion.arm_traj(unfold_plan.waypoints, FREE_SPEED_SCALE, checker)
-        arm_rad += path_length(unfold_plan.waypoints)
-        plans["pregrasp"] = np.tile(at_goal, (len(unfold_plan.waypoints), 1))
-        plans["pregrasp"][:, arm] = unfold_plan.waypoints
-    arm_s = (fold.duration if fold else 0.0) + (unfold.duration if unfold else 0.0)
+        legs[stage], plans[stage] = leg
+        arm_rad += path_length(leg[1][:, arm])
+    fold, unfold = legs.get("home"), legs.get("pregrasp")
+    arm_s = sum(m.duration for m in legs.values())
     total = max(drive.duration, arm_s)
     n = max(2, int(np.ceil(total / 0.01)) + 1)
     t = np.linspace(0.0, total, n)
@@ -113,9 +121,10 @@ def blend(motion: GuardedMotion, q: np.ndarray, base_goal: np.ndarray,
     for k, tk in enumerate(t):
         pos[k], vel[k] = drive.at(float(tk))
     pos[:, arm], vel[:, arm] = _arm_at(fold, unfold, home, t, total)
+    whole = planner.whole_body_checker(others, None)
     if not np.all(whole.edges_valid(pos[:-1], pos[1:], CHECK_STEP)):
         return None
-    return Blend(Trajectory(t, pos, vel, "blended"), fold, unfold, arm_rad, plans)
+    return Blend(Trajectory(t, pos, vel, "blended"), fold, unfold, plans, arm_rad)
 
 
 def run_blend(motion: GuardedMotion, b: Blend, out: FruitOutcome) -> str:
@@ -129,8 +138,7 @@ def run_blend(motion: GuardedMotion, b: Blend, out: FruitOutcome) -> str:
             motion.recorder.planned_path(now, stage, pts)
     res = motion.run(b.trajectory, np.arange(motion.robot.nq), stop=motion.guard())
     motion.base_drives += 1
-    out.arm_time_s += (b.fold.duration if b.fold else 0.0) + (b.unfold.duration if b.unfold
-                                                               else 0.0)  # fmt: skip
+    out.arm_time_s += b.arm_s
     out.joint_path_rad += b.arm_rad
     if res.stopped_by:
         motion.contact_stops += 1

@@ -218,15 +218,7 @@ class GuardedMotion:
             return f"base planning failed ({plan.status.value}: {plan.reason})"
         lim = self.robot.limits
         base = self.robot.base_slice
-        checker = self.planner.whole_body_checker(self.others(), None)
-        full = np.tile(q, (len(plan.waypoints), 1))
-        full[:, base] = plan.waypoints
-        traj = time_parametrize(
-            full,
-            np.r_[lim.velocity[base], np.full(6, 1e3)],
-            np.r_[lim.acceleration[base], np.full(6, 1e3)],
-            checker=checker,
-        )
+        traj = self.drive_traj(q, plan.waypoints)
         traj = Trajectory(
             traj.times, traj.positions[:, base], traj.velocities[:, base], traj.method
         )
@@ -245,6 +237,17 @@ class GuardedMotion:
                 self.run(back, np.arange(3))
             return f"base: stopped, {res.stopped_by}"
         return ""
+
+    def drive_traj(self, q: np.ndarray, waypoints: np.ndarray) -> Trajectory:
+        """The base path `waypoints` (K, 3) timed within the base's limits, every joint of the
+        trajectory given (the arm held at q's) and the timed path re-checked whole-body."""
+        lim, base = self.robot.limits, self.robot.base_slice
+        full = np.tile(q, (len(waypoints), 1))
+        full[:, base] = waypoints
+        held = np.full(self.robot.nq - 3, 1e3)  # the arm does not move on the drive's path
+        checker = self.planner.whole_body_checker(self.others(), None)
+        return time_parametrize(full, np.r_[lim.velocity[base], held],
+                                np.r_[lim.acceleration[base], held], checker=checker)  # fmt: skip
 
     def tcp_points(self, qs: np.ndarray) -> np.ndarray:
         data = self.robot.model.createData()
