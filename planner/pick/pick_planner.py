@@ -165,17 +165,21 @@ class PickPlanner(StanceSearch):
         skip = None if target is None else target.name
         return tuple((f.name, f.pos, f.radius) for f in hanging if f.name != skip)
 
-    def whole_body_checker(self, hanging: list[Fruit], target: Fruit | None) -> WholeBodyChecker:
-        """All nine joints: arm spheres vs world and each other, chassis as a box vs the floor.
+    def whole_body_checker(
+        self, hanging: list[Fruit], target: Fruit | None, payload: Payload | None = None
+    ) -> WholeBodyChecker:
+        """All nine joints: arm spheres vs world and each other, chassis as a box vs the floor;
+        with a `payload`, the fruit in the cup too (a drive carrying it, `BinDrops`).
         (Arm vs chassis needs the arm to move relative to the base: `arm_checker` checks it.)"""
-        key = ("whole", self._world_key(hanging, target))
-        return self._cached(key, lambda: self._whole_body_checker(hanging, target))
+        key = ("whole", self._world_key(hanging, target), payload)
+        return self._cached(key, lambda: self._whole_body_checker(hanging, target, payload))
 
-    def _whole_body_checker(self, hanging: list[Fruit], target: Fruit | None):
+    def _whole_body_checker(self, hanging: list[Fruit], target: Fruit | None,
+                            payload: Payload | None):  # fmt: skip
         world = self._obstacles(hanging, target)
         return WholeBodyChecker(
             AllOf(
-                SphereChecker.from_robot(self.robot, self._arm_spheres, world),
+                SphereChecker.from_robot(self.robot, self._spheres_with(payload), world),
                 hull_pad_checker(
                     self.robot, self._arm_spheres, world, None, None, OBSTACLE_MARGIN_M
                 ),
@@ -271,17 +275,21 @@ class PickPlanner(StanceSearch):
         )
         return out
 
-    def base_path(self, q: np.ndarray, base_goal: np.ndarray, hanging: list[Fruit]) -> PlanResult:
+    def base_path(self, q: np.ndarray, base_goal: np.ndarray, hanging: list[Fruit],
+                  payload: Payload | None = None) -> PlanResult:  # fmt: skip
+        """Base waypoints from q's base to `base_goal`, the arm at home (holding `payload`, if
+        given: then the fruit in the cup is checked along the drive too)."""
         t0 = time.perf_counter()
         cached = self._base_plans.get(tuple(np.round(np.asarray(base_goal)[:3], 9)))
         if (
-            cached is not None
+            payload is None
+            and cached is not None
             and cached.solved
             and np.allclose(cached.waypoints[0], q[:3], atol=0.02)
         ):
             self.timer.add("base", time.perf_counter() - t0)
             return cached
-        checker = self.whole_body_checker(hanging, None)
+        checker = self.whole_body_checker(hanging, None, payload)
         out = self.base.plan(q, base_goal, checker)
         self.timer.add("base", time.perf_counter() - t0)
         return out

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
+
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload
 from picksim.scenes.model import Fruit
 from picksim.sim.episode.fruit_outcome import FruitOutcome, bin_contents, in_bin
@@ -19,6 +21,13 @@ the arm moves on (it used to wait RELEASE_WAIT_S every time). Where it comes to 
 judged at the end of the episode (`_still_in_bin`)."""
 DROP_TRIES = 2
 """Drop configurations tried from each start (where the pull ended, then home)."""
+DROP_BASES_TRIED = 4
+"""Base poses a drop elsewhere tests in full (drop configuration and the arm's path to it
+planned there) before it gives up; the cheap whole-body test at the pose comes first."""
+DROP_RING_M = (0.5, 1.0, 1.5)
+"""Distances of the candidate base poses around the stance for a drop elsewhere..."""
+DROP_RING_DIRECTIONS = 8
+"""...in this many directions, at the stance's heading and the opposite one."""
 
 
 class BinDrops:
@@ -56,9 +65,77 @@ class BinDrops:
                     break
                 tried.append(drop)
                 reason = self.motion.move_arm(drop, out, None, stage, payload, effort)
+                if not reason:
+                    self._drop_bases.append(self.exec.q()[:3].copy())
                 if "arm planning failed" not in reason:
                     return reason
+        if "arm planning failed" in reason:
+            return self._drop_elsewhere(fruit, payload, out, reason)
         return reason
+
+    def _drop_elsewhere(self, fruit: Fruit, payload: Payload, out: FruitOutcome,
+                        reason: str) -> str:  # fmt: skip
+        """No drop is reachable from home where the base stands (a low branch over the bin:
+        orchard seed 8949's apple_0_3_1, where the lattice and RRT-Connect both used their
+        whole budget): the base carries the fruit, arm at home, to a pose where one is. The
+        candidates (`_drop_bases_near`) are tested before the base moves: the whole body with
+        the fruit free there, a drop configuration found, the drive and the arm's path to the
+        drop planned; the drive is planned, timed and checked with the fruit in the cup. ""
+        when the arm got there, else why not (`reason` when no pose would do)."""
+        others = self.others()
+        contents = bin_contents(self.world, self.data, self.in_bin)
+        tested = 0
+        for base in self._drop_bases_near(payload, others):
+            if tested == DROP_BASES_TRIED:
+                break
+            q = self.exec.q().copy()
+            q[:3] = base
+            drop = self.planner.drop_configuration(q, others, fruit, self.rng, payload,
+                                                   contents)  # fmt: skip
+            tested += 1
+            if (
+                drop is None
+                or not self.planner.base_path(self.exec.q(), base, others, payload).solved
+                or not self.planner.arm_path(q, drop, others, None, payload).solved
+            ):
+                continue
+            self._event(f"{fruit.name}: {reason}; carrying the fruit to a drop at base "
+                        f"{np.round(base, 2).tolist()}", "WARN")  # fmt: skip
+            moved = self.motion.drive(base, out, payload)
+            if moved:
+                return f"{reason}; then {moved}"
+            got = self.motion.move_arm(drop, out, None, "drop elsewhere", payload)
+            if not got:
+                self._drop_bases.append(self.exec.q()[:3].copy())
+                return ""
+            if "arm planning failed" not in got:
+                return f"{reason}; then {got}"
+        return reason
+
+    def _drop_bases_near(self, payload: Payload, others: list[Fruit]) -> list[np.ndarray]:
+        """Candidate base poses for a drop elsewhere, nearest first (distance in the plane,
+        then turn): where this episode's drops were made, where it started, and a ring around
+        the stance (DROP_RING_M x DROP_RING_DIRECTIONS, each at the stance's heading and the
+        opposite one); only those where the robot, arm at home with the fruit in the cup, is
+        free."""
+        q = self.exec.q()
+        poses = [*self._drop_bases]
+        for r in DROP_RING_M:
+            for a in np.arange(DROP_RING_DIRECTIONS) * (2 * np.pi / DROP_RING_DIRECTIONS):
+                for yaw in (q[2], q[2] + np.pi):
+                    poses.append(np.array([q[0] + r * np.cos(a), q[1] + r * np.sin(a), yaw]))
+        for yaw in (q[2] + np.pi / 2, q[2] - np.pi / 2, q[2] + np.pi):
+            poses.append(np.array([q[0], q[1], yaw]))
+        poses = [np.array([p[0], p[1], np.angle(np.exp(1j * p[2]))]) for p in poses]
+        full = np.tile(q, (len(poses), 1))
+        full[:, :3] = poses
+        free = self.planner.whole_body_checker(others, None, payload).valid(full)
+
+        def cost(p: np.ndarray) -> tuple[float, float]:
+            turn = abs(float(np.angle(np.exp(1j * (p[2] - q[2])))))
+            return round(float(np.hypot(p[0] - q[0], p[1] - q[1])), 6), round(turn, 6)
+
+        return sorted((p for p, ok in zip(poses, free, strict=True) if ok), key=cost)
 
     def _let_fall(self, fruit: Fruit) -> bool:
         """Hold the arm while the released fruit falls, until it is in the bin (see

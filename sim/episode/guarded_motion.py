@@ -205,11 +205,14 @@ class GuardedMotion:
         outcome.arm_time_s += res.duration_s
         return res
 
-    def drive(self, base_goal: np.ndarray, outcome: FruitOutcome) -> str:
+    def drive(
+        self, base_goal: np.ndarray, outcome: FruitOutcome, payload: Payload | None = None
+    ) -> str:
+        """The base to `base_goal`, the arm at home (holding `payload`, checked with it)."""
         q = self.exec.q()
         if np.max(np.abs(np.asarray(base_goal)[:3] - q[:3])) < SAME_POSE:
             return ""  # a stance where the base stands (`find_stay_stance`)
-        plan = self.planner.base_path(q, base_goal, self.others())
+        plan = self.planner.base_path(q, base_goal, self.others(), payload)
         if self.recorder is not None:
             self.recorder.scalar(
                 float(self.data.time), "plots/planning_s/base", plan.stats.total_seconds
@@ -218,7 +221,7 @@ class GuardedMotion:
             return f"base planning failed ({plan.status.value}: {plan.reason})"
         lim = self.robot.limits
         base = self.robot.base_slice
-        traj = self.drive_traj(q, plan.waypoints)
+        traj = self.drive_traj(q, plan.waypoints, payload)
         traj = Trajectory(
             traj.times, traj.positions[:, base], traj.velocities[:, base], traj.method
         )
@@ -238,14 +241,17 @@ class GuardedMotion:
             return f"base: stopped, {res.stopped_by}"
         return ""
 
-    def drive_traj(self, q: np.ndarray, waypoints: np.ndarray) -> Trajectory:
+    def drive_traj(
+        self, q: np.ndarray, waypoints: np.ndarray, payload: Payload | None = None
+    ) -> Trajectory:
         """The base path `waypoints` (K, 3) timed within the base's limits, every joint of the
-        trajectory given (the arm held at q's) and the timed path re-checked whole-body."""
+        trajectory given (the arm held at q's) and the timed path re-checked whole-body (with
+        the `payload` in the cup, if any)."""
         lim, base = self.robot.limits, self.robot.base_slice
         full = np.tile(q, (len(waypoints), 1))
         full[:, base] = waypoints
         held = np.full(self.robot.nq - 3, 1e3)  # the arm does not move on the drive's path
-        checker = self.planner.whole_body_checker(self.others(), None)
+        checker = self.planner.whole_body_checker(self.others(), None, payload)
         return time_parametrize(full, np.r_[lim.velocity[base], held],
                                 np.r_[lim.acceleration[base], held], checker=checker)  # fmt: skip
 

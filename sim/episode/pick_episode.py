@@ -77,6 +77,7 @@ class PickEpisode(NearFruitMotions, BinDrops):
         self._pending: tuple[str, Stance] | None = None  # the next fruit's shared stance
         self._from_drop = False  # the arm was left over the bin, to fold during the drive
         self._at_pregrasp = False  # the drive ended with the arm at the pre-grasp
+        self._drop_bases = [self.exec.q()[:3].copy()]  # where drops may be made (`BinDrops`)
         self.held: str | None = None
         self.outcomes: list[FruitOutcome] = []
         self.ik_failures = 0

@@ -51,6 +51,11 @@ LIVE_FLUSH_TIMEOUT_S = 30.0
 CONNECT_TIMEOUT_S = 3.0
 
 
+def entity_name(text: str) -> str:
+    """`text` as one part of a Rerun entity path: whitespace becomes "_"."""
+    return "_".join(text.split())
+
+
 def stream_url(text: str) -> str:
     """`text` if Rerun's own parser accepts it as a gRPC proxy URL (`rerun+http://HOST:PORT/proxy`,
     `rerun+https://`, `rerun://`); ValueError with its one-line reason otherwise."""
@@ -218,13 +223,15 @@ class EpisodeRecorder:
         self.rec.set_time(TIMELINE, duration=t)
         color = [40, 200, 255] if ok else [255, 80, 40]
         self.rec.log(
-            f"world/plans/{self._plans:03d}_{stage}",
+            f"world/plans/{self._plans:03d}_{entity_name(stage)}",
             rr.LineStrips3D([np.asarray(points, dtype=np.float32)], colors=[color], radii=0.004),
         )
 
     def scalar(self, t: float, path: str, value: float) -> None:
+        """`value` at `path`; a path part with spaces (a stage "drop from home") gets "_"
+        for them, as Rerun wants its entity paths (it warned and escaped them)."""
         self.rec.set_time(TIMELINE, duration=t)
-        self.rec.log(path, rr.Scalars(float(value)))
+        self.rec.log("/".join(entity_name(p) for p in path.split("/")), rr.Scalars(float(value)))
 
     def event(self, t: float, text: str, level: str = "INFO") -> None:
         self._live_tick()  # after a long planning step, the motion before it goes out first

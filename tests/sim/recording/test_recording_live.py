@@ -4,6 +4,7 @@ URLs are checked by Rerun's own parser and for a listener before an episode star
 
 import time
 
+import numpy as np
 import pytest
 import rerun as rr
 
@@ -112,3 +113,18 @@ def test_stream_only_recorder_writes_no_file(world, server, tmp_path):
 def test_recorder_needs_a_file_or_a_stream(world):
     with pytest.raises(ValueError):
         EpisodeRecorder(world, None)
+
+
+def test_stage_names_with_spaces_become_valid_entity_paths(world, tmp_path):
+    """A stage such as "drop from home" names its plot and its planned path; Rerun wants no
+    whitespace in an entity path (it warned and escaped it): the spaces become "_"."""
+    rec = EpisodeRecorder(world, tmp_path / "episode.rrd")
+    try:
+        rec.scalar(0.1, "plots/planning_s/drop from home", 0.25)
+        rec.planned_path(0.1, "home with the fruit", np.zeros((2, 3)))
+    finally:
+        rec.close()
+    paths = set(read(tmp_path / "episode.rrd").entities)
+    assert "/plots/planning_s/drop_from_home" in paths
+    assert "/world/plans/001_home_with_the_fruit" in paths
+    assert not any(" " in p or "\\" in p for p in paths)
