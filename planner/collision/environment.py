@@ -88,3 +88,32 @@ def environment_from_primitives(primitives: Sequence[Primitive]) -> Environment:
     reaches = np.where(kinds == CYLINDER, np.hypot(sizes[:, 0], sizes[:, 1]), reaches)
     names = tuple(p.name for p in primitives)
     return Environment(names, kinds, positions, rotations, sizes, reaches)
+
+
+def points_clearance(points: np.ndarray, env: Environment) -> np.ndarray:
+    """(K, 3) world points -> (K,) signed distance of each to the nearest obstacle of `env`
+    (inf when it has none): the compiled kernels' per-shape formulas, in numpy, for the few
+    points of a one-off question (where a released fruit falls, `planner.pick.drop`)."""
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    if len(env) == 0:
+        return np.full(len(pts), np.inf)
+    # local[k, m] = R_m^T (p_k - c_m): the point in obstacle m's frame
+    local = np.einsum("mji,kmj->kmi", env.rotations, pts[:, None, :] - env.positions[None])
+    x, y, z = np.abs(local[..., 0]), np.abs(local[..., 1]), local[..., 2]
+    s0, s1, s2 = env.sizes[:, 0], env.sizes[:, 1], env.sizes[:, 2]
+    qx, qy, qz = x - s0, y - s1, np.abs(z) - s2
+    box = np.sqrt(np.maximum(qx, 0) ** 2 + np.maximum(qy, 0) ** 2 + np.maximum(qz, 0) ** 2)
+    box += np.minimum(np.maximum(qx, np.maximum(qy, qz)), 0)
+    radial = np.hypot(x, y)
+    sphere = np.sqrt(radial**2 + z**2) - s0
+    dz = z - np.clip(z, -s1, s1)
+    capsule = np.sqrt(radial**2 + dz**2) - s0
+    dr, dzc = radial - s0, np.abs(z) - s1
+    cylinder = np.hypot(np.maximum(dr, 0), np.maximum(dzc, 0)) + np.minimum(np.maximum(dr, dzc), 0)
+    kinds = env.kinds[None]
+    dist = np.select(
+        [kinds == BOX, kinds == SPHERE, kinds == CAPSULE, kinds == CYLINDER],
+        [box, sphere, capsule, cylinder],
+        np.inf,
+    )
+    return dist.min(axis=1)

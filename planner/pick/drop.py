@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from picksim.planner.arm.timing import joint_move_s
+from picksim.planner.collision.environment import Environment, points_clearance
 from picksim.robots import parts
 from picksim.robots.ik import IKTarget
 from picksim.scenes.model import Fruit, Primitive
@@ -45,6 +46,12 @@ DROP_SPOTS_TRIED = 3
 """Spots tried, lowest pile first, before the drop is given up."""
 EXCLUDE_RAD = 0.05
 """Two drop configurations closer than this (max-norm) are the same one to `exclude`."""
+FALL_STEP_M = 0.01
+"""The released fruit's fall, from where the cup lets go to the bin's rim, is checked against
+the world (branches, leaves, hanging fruit: the planning world, margins included) at fruit
+centres this far apart. Orchard seeds 9232 and 9245 (three fruit) released over the bin with
+a leaf 4-8 cm under the fruit: it struck the leaf and bounced over the bin's back wall. The
+arm's side of the fall is the column in the arm checker (`drop_configuration`)."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +110,16 @@ def drop_configuration(
     return None
 
 
+def fall_clear(world: Environment, xy: np.ndarray, top_z: float, bottom_z: float,
+               radius: float) -> bool:  # fmt: skip
+    """Whether a fruit of `radius` falling straight down at `xy`, its centre from `top_z` to
+    `bottom_z`, stays clear of everything in `world` (FALL_STEP_M apart, both ends in)."""
+    n = max(1, int(np.ceil((top_z - bottom_z) / FALL_STEP_M)))
+    z = np.linspace(top_z, bottom_z, n + 1)
+    points = np.column_stack([np.full(n + 1, xy[0]), np.full(n + 1, xy[1]), z])
+    return bool(np.all(points_clearance(points, world) >= radius))
+
+
 def _excluded(arm: np.ndarray, exclude: Sequence[np.ndarray]) -> bool:
     return any(float(np.max(np.abs(arm - e))) < EXCLUDE_RAD for e in exclude)
 
@@ -131,8 +148,12 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude,
     here = q[robot.arm_slice]
     arm_limits = robot.limits
     limits = (arm_limits.velocity[robot.arm_slice], arm_limits.acceleration[robot.arm_slice])
+    world = planner.world_environment(hanging, fruit)
+    rim = center[2] + half[2]
     for height in heights:
-        tcp = np.array([xy[0], xy[1], center[2] + half[2] + height + 2 * hold])
+        tcp = np.array([xy[0], xy[1], rim + height + 2 * hold])
+        if not fall_clear(world, tcp[:2], tcp[2] - hold, rim + fruit.radius, fruit.radius):
+            continue
         top = tcp[2] - hold - fruit.radius - 0.01
         column = Primitive(
             "drop_column",

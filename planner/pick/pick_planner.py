@@ -17,6 +17,7 @@ import numpy as np
 
 from picksim.planner.arm.problem import PlanProblem, PlanResult
 from picksim.planner.budget import Budget
+from picksim.planner.collision.environment import Environment, environment_from_primitives
 from picksim.planner.collision.sphere_checker import SphereChecker
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf
 from picksim.planner.pick.base_footprint import FootprintChecker, WholeBodyChecker
@@ -164,6 +165,13 @@ class PickPlanner(StanceSearch):
     def _world_key(hanging: list[Fruit], target: Fruit | None) -> tuple:
         skip = None if target is None else target.name
         return tuple((f.name, f.pos, f.radius) for f in hanging if f.name != skip)
+
+    def world_environment(self, hanging: list[Fruit], target: Fruit | None) -> Environment:
+        """The planning world (`_obstacles`: margins included) packed for distance queries
+        about things other than the robot (where a released fruit falls)."""
+        key = ("env", self._world_key(hanging, target))
+        return self._cached(key, lambda: environment_from_primitives(
+            self._obstacles(hanging, target)))  # fmt: skip
 
     def whole_body_checker(
         self, hanging: list[Fruit], target: Fruit | None, payload: Payload | None = None

@@ -30,6 +30,10 @@ DROP_RING_DIRECTIONS = 8
 """...in this many directions, at the stance's heading and the opposite one."""
 
 
+NO_DROP_HERE = "no collision-free IK solution over the bin"
+"""Why a drop failed where no drop configuration was found (`drop_configuration`)."""
+
+
 class BinDrops:
     """The drop, release and bin verdict of `PickEpisode` (see the module docstring)."""
 
@@ -38,10 +42,12 @@ class BinDrops:
     ) -> str:
         """The held fruit to over the bin. Where the planner finds no arm path to the drop
         configuration (it spent its whole budget), another one is chosen (DROP_TRIES in all);
-        if none is reachable from where the pull left the arm, the arm backs out along the pull
-        line to the pre-grasp distance (`back_off`: the way the cup came in), carries the fruit
-        home and tries again from there, planning on RETRY_EFFORT x the usual budget. "" when
-        it got there."""
+        if none is reachable from where the pull left the arm (or there is no drop
+        configuration over the bin at all), the arm backs out along the pull line to the
+        pre-grasp distance (`back_off`: the way the cup came in), carries the fruit home and
+        tries again from there, planning on RETRY_EFFORT x the usual budget; and if that fails
+        too, the base carries the fruit to where a drop is (`_drop_elsewhere`). "" when it got
+        there."""
         reason, tried = "", []
         for stage, effort in (("drop", 1), ("drop from home", RETRY_EFFORT)):
             if stage != "drop":
@@ -60,8 +66,7 @@ class BinDrops:
                 )  # fmt: skip
                 if drop is None:
                     if not tried:
-                        self.ik_failures += 1
-                        return "no collision-free IK solution over the bin"
+                        reason = f"{stage}: {NO_DROP_HERE}"
                     break
                 tried.append(drop)
                 reason = self.motion.move_arm(drop, out, None, stage, payload, effort)
@@ -69,8 +74,9 @@ class BinDrops:
                     self._drop_bases.append(self.exec.q()[:3].copy())
                 if "arm planning failed" not in reason:
                     return reason
-        if "arm planning failed" in reason:
-            return self._drop_elsewhere(fruit, payload, out, reason)
+        reason = self._drop_elsewhere(fruit, payload, out, reason)
+        if NO_DROP_HERE in reason:
+            self.ik_failures += 1
         return reason
 
     def _drop_elsewhere(self, fruit: Fruit, payload: Payload, out: FruitOutcome,
