@@ -165,6 +165,7 @@ class BinDrops:
 
     def _release(self, fruit: Fruit) -> None:
         self.held = None
+        self.contacts.hold(None)
         eq = self.world.model.equality(f"suction/{fruit.name}").id
         if self.data.eq_active[eq]:
             self.data.eq_active[eq] = 0

@@ -3,8 +3,10 @@ and between parts of the robot that may not touch (self-collisions).
 
 Only contacts with the geoms currently allowed (the target fruit while the cup approaches, holds
 and carries it) and with the payload (fruit already dropped into the robot's own bin) are
-ignored. Counts, the deepest penetration and the names of the bodies touched
-are kept per pick attempt and for the whole episode.
+ignored. A fruit in the cup, off its stem, is part of the robot until it is released (`hold`):
+its contacts with the world count as the robot's (shelf seed 9303: a held orange dragged 4 cm
+into a shelf panel went uncounted). Counts, the deepest penetration and the names of the bodies
+touched are kept per pick attempt and for the whole episode.
 """
 
 from __future__ import annotations
@@ -40,6 +42,8 @@ class ContactMonitor:
         bodies = np.fromiter(world.robot_body_ids, dtype=int)
         self._robot_geom = np.isin(model.geom_bodyid, bodies)
         self._ignored = np.zeros(model.ngeom, dtype=bool)
+        self._carried = self._robot_geom.copy()
+        """The robot's geoms and the fruit held in the cup (`hold`)."""
         self.attempt = ContactTally()
         self.total = ContactTally()
         self.last_hit: tuple[str, str] | None = None
@@ -48,6 +52,13 @@ class ContactMonitor:
     def allow(self, geom_ids: set[int]) -> None:
         self.allowed_geoms = set(geom_ids)
         self._refresh()
+
+    def hold(self, geom_id: int | None) -> None:
+        """The fruit geom now in the cup, off its stem (None: nothing held): it moves with the
+        robot, and its contacts with anything but the robot count as the robot's."""
+        self._carried = self._robot_geom.copy()
+        if geom_id is not None:
+            self._carried[geom_id] = True
 
     def add_payload(self, geom_id: int) -> None:
         """A fruit now in the robot's own bin: touching it is not an obstacle contact."""
@@ -73,11 +84,14 @@ class ContactMonitor:
         con = data.contact
         g1, g2, dist = con.geom1, con.geom2, con.dist
         r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
-        other = np.where(r1, g2, g1)
-        # robot vs world (unless allowed), and robot vs itself: MuJoCo only generates the
-        # self pairs that are not excluded (parent/child, the SRDF's disabled pairs), so any
-        # that touch are a real self-collision (e.g. the upper arm on the pedestal)
-        hit = (dist <= 0) & (((r1 != r2) & ~self._ignored[other]) | (r1 & r2))
+        c1, c2 = self._carried[g1], self._carried[g2]
+        other = np.where(c1, g2, g1)
+        # robot (and the fruit it holds) vs world, unless allowed, and robot vs itself: MuJoCo
+        # only generates the self pairs that are not excluded (parent/child, the SRDF's
+        # disabled pairs), so any that touch are a real self-collision (e.g. the upper arm on
+        # the pedestal); the held fruit against the cup is no contact of either kind
+        hit = (dist <= 0) & (((c1 != c2) & ~self._ignored[other] & ~self._carried[other])
+                             | (r1 & r2))  # fmt: skip
         if not hit.any():
             return
         self.attempt.steps_in_contact += 1

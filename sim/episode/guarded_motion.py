@@ -71,6 +71,8 @@ class GuardedMotion:
         self.arm_history: list[np.ndarray] = []
         """Commanded arm joint samples of every motion since the arm was last at home, oldest
         first: retraced newest-first, they lead home through configurations that were free."""
+        self.held_from = 0
+        """The first `arm_history` motion made with the fruit now in the cup (`escape`)."""
         self.contact_stops = 0
         self.escapes = 0
         self.base_drives = 0  # drives executed (not the stances where the base stayed)
@@ -180,11 +182,15 @@ class GuardedMotion:
         """The arm is where the planning model (margins included) calls it in collision, e.g.
         with a fruit in the cup next to a branch: retrace the executed motions, newest first,
         to the nearest commanded configuration the model finds free. Returns whether one was
-        reached (the retraced samples leave the history)."""
+        reached (the retraced samples leave the history). With a `payload`, only the motions
+        made holding it (`held_from` on) are retraced: the ones before it took the fruit
+        were free without it (shelf seed 9303: retracing the pre-grasp motion dragged a held
+        orange 4 cm into a shelf panel)."""
         q = self.exec.q()
         checker = self.planner.arm_checker(q, self.others(), target, payload=payload)
         trail = []
-        for k in range(len(self.arm_history) - 1, -1, -1):
+        first = 0 if payload is None else min(self.held_from, len(self.arm_history))
+        for k in range(len(self.arm_history) - 1, first - 1, -1):
             samples = self.arm_history[k]
             ok = checker.valid(samples)
             free = np.flatnonzero(ok)

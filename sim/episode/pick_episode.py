@@ -195,6 +195,7 @@ class PickEpisode(NearFruitMotions, BinDrops):
             self._release(fruit)
             self.motion.back_out(pulled.executed, f"pull: {pulled.stopped_by}", out)
             return self._fail(out, f"pull: stopped, {pulled.stopped_by}")
+        self.motion.held_from = len(self.motion.arm_history)  # the pull: the fruit in the cup
         self.motion.arm_history.append(pulled.executed)
         if self.stems.detached_at is None:
             self._release(fruit)
@@ -206,6 +207,7 @@ class PickEpisode(NearFruitMotions, BinDrops):
         self._event(f"{fruit.name}: stem gave way at {self.stems.peak_force_n:.1f} N")
         out.arm_time_s += self.exec.settle()  # the arm springs back as the stem lets go
         self.held = fruit.name
+        self.contacts.hold(fruit_geom)  # off its stem: its contacts are the robot's now
         payload = self._payload(fruit)
         out.stage = "retreat"
         self._retreated = False

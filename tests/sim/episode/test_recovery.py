@@ -8,10 +8,11 @@
 
 import dataclasses
 
+import mujoco
 import numpy as np
 import pytest
 
-from picksim.planner.pick.pick_planner import PickPlanner
+from picksim.planner.pick.pick_planner import Payload, PickPlanner
 from picksim.robots.arm_description import UR_REACH_Q
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
@@ -122,3 +123,47 @@ def test_a_start_in_collision_is_escaped_by_retracing(robot):
     assert episode.escapes == 1
     assert episode._at_home()
     assert episode.contacts.total.steps_in_contact + episode.contacts.attempt.steps_in_contact == 0
+
+
+def test_an_escape_with_the_fruit_in_the_cup_retraces_only_what_it_did_holding_it(robot):
+    """Motions made before the cup took the fruit were free without it: retraced with the
+    fruit in the cup they drag it through what the arm passed by (shelf seed 9303: 4 cm into
+    a shelf panel). The escape with a payload stops where holding began."""
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    q = episode.exec.q()
+    ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, _box_at(_tcp(robot, q))))
+    episode.planner = PickPlanner(robot, ghost, "de-astar", 0)
+    payload = Payload((0.0, 0.0, 0.165), 0.04)
+    episode.motion.held_from = len(episode.motion.arm_history)  # took a fruit only now
+    assert not episode.motion.escape(None, payload, FruitOutcome("x"))
+    assert np.max(np.abs(episode.exec.q() - q)) < 1e-3  # nothing retraced
+    episode.motion.held_from = 0  # the same reach made holding it: retraced
+    assert episode.motion.escape(None, payload, FruitOutcome("x"))
+    assert episode.escapes == 1
+
+
+def test_a_held_fruit_touching_the_world_is_a_robot_contact(robot):
+    """The fruit in the cup, off its stem, moves with the robot: MuJoCo contacts between it and
+    the world count (with the robot's geoms they do not: the cup holds it)."""
+    fruit = SCENE.fruit[0]
+    box = _box_at(np.add(fruit.pos, (0.0, 0.0, -0.5)), 0.05, "crate")
+    world = build_world(dataclasses.replace(SCENE, primitives=(*SCENE.primitives, box)), robot)
+    episode = PickEpisode(world, "de-astar", 0, None)
+    model, data = world.model, episode.data
+    geom = model.geom(f"fruit/{fruit.name}").id
+    joint = model.body(f"fruit/{fruit.name}").jntadr[0]
+    adr = model.jnt_qposadr[joint]
+    data.qpos[adr : adr + 3] = box.pos  # the fruit inside the crate
+    mujoco.mj_forward(model, data)
+    monitor = episode.contacts
+    monitor.allow({geom})
+    monitor.update(data)
+    assert monitor.last_hit is None  # a fruit on its stem is not the robot
+    monitor.hold(geom)
+    monitor.update(data)
+    assert monitor.last_hit is not None and monitor.last_hit[1] == "crate"
+    assert "crate" in monitor.attempt.touched
+    monitor.hold(None)
+    monitor.update(data)
+    assert monitor.last_hit is None
