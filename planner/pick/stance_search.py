@@ -14,7 +14,9 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
+from picksim.planner.collision.environment import points_clearance
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick.base_footprint import WholeBodyChecker
 from picksim.planner.pick.stance import (
@@ -76,10 +78,45 @@ class StanceSearch:
             # found lines that the whole-body test passed and that check failed
             arm = line[:, self.robot.arm_slice]
             ok = self._chassis_checker().edges_valid(arm[:-1], arm[1:], DEFAULT_EDGE_RESOLUTION_RAD)
-            return "" if np.all(ok) else "touches the base or its bin"
+            if not np.all(ok):
+                return "touches the base or its bin"
+            return (
+                ""
+                if self.way_back_clear(line, fruit, hanging)
+                else ("the fruit, held, would come closer to something on the way back")
+            )
 
         return StanceTests(self.whole_body_checker(hanging, fruit), drive_check, arm_check,
                            line_check)  # fmt: skip
+
+    def way_back_clear(self, line: np.ndarray, fruit: Fruit, hanging: list[Fruit]) -> bool:
+        """Whether the approach `line` (K, nq: pre-grasp to contact), run back with the fruit
+        in the cup (the pull, then the retreat), keeps the fruit RETREAT_CLEARANCE_M from
+        everything, or, for a fruit that hangs closer than that (an orange 1 mm over its shelf
+        board), never brings it closer than it hangs; and ends (at the pre-grasp distance)
+        RETREAT_END_CLEARANCE_M clear: the held fruit sags in the cup by a few mm, and one
+        drawn back level over its board drags on it. Checked at the line's samples and their
+        midpoints, the fruit where `held_payload` puts it, against the world without margins."""
+        from picksim.planner.pick.pick_planner import (
+            OBSTACLE_MARGIN_M,
+            RETREAT_CLEARANCE_M,
+            RETREAT_END_CLEARANCE_M,
+        )
+
+        line = np.asarray(line, dtype=float)
+        qs = np.vstack([line, 0.5 * (line[:-1] + line[1:])]) if len(line) > 1 else line
+        tool = self.robot.frame_id("tool")
+        center = np.asarray(self.held_payload(fruit).center)
+        data = self.robot.model.createData()
+        points = np.empty((len(qs), 3))
+        for k, q in enumerate(qs):
+            pin.framesForwardKinematics(self.robot.model, data, q)
+            points[k] = data.oMf[tool].act(center)
+        world = self.world_environment(hanging, fruit)  # grown by OBSTACLE_MARGIN_M
+        gap = points_clearance(points, world) + OBSTACLE_MARGIN_M - fruit.radius
+        hangs = float(gap[len(line) - 1])  # the contact: where the fruit is on its stem
+        lifted = float(gap[0]) >= RETREAT_END_CLEARANCE_M  # at the pre-grasp distance
+        return lifted and bool(np.all(gap >= min(hangs, RETREAT_CLEARANCE_M) - 1e-4))
 
     def _find(self, fruit: Fruit, q: np.ndarray, tests: StanceTests, rng: np.random.Generator,
               drive_check=None, max_candidates: int = 40) -> Stance | StanceFailure:  # fmt: skip

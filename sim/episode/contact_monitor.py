@@ -18,6 +18,9 @@ import numpy as np
 
 from picksim.sim.world import World
 
+RESTING_M = 0.002
+"""A geom this close to a fruit when the cup takes it is one the fruit rests on or against."""
+
 
 @dataclass
 class ContactTally:
@@ -44,6 +47,10 @@ class ContactMonitor:
         self._ignored = np.zeros(model.ngeom, dtype=bool)
         self._carried = self._robot_geom.copy()
         """The robot's geoms and the fruit held in the cup (`hold`)."""
+        self._resting: set[int] = set()
+        """What the held fruit rested on when the cup took it (`hold`), until `leave_rest`."""
+        self._rest = np.zeros(model.ngeom, dtype=bool)
+        self._held = -1
         self.attempt = ContactTally()
         self.total = ContactTally()
         self.last_hit: tuple[str, str] | None = None
@@ -53,12 +60,36 @@ class ContactMonitor:
         self.allowed_geoms = set(geom_ids)
         self._refresh()
 
-    def hold(self, geom_id: int | None) -> None:
+    def hold(self, geom_id: int | None, data: mujoco.MjData | None = None) -> None:
         """The fruit geom now in the cup, off its stem (None: nothing held): it moves with the
-        robot, and its contacts with anything but the robot count as the robot's."""
+        robot, and its contacts with anything but the robot count as the robot's, except,
+        until `leave_rest`, with what it rests on or against now (within RESTING_M, given
+        `data`: an orange 1 mm over its shelf board sags onto it in the cup as it is drawn
+        back; the way back is planned to lift it clear, `StanceSearch.way_back_clear`)."""
         self._carried = self._robot_geom.copy()
+        self._resting = set()
+        self._held = -1 if geom_id is None else int(geom_id)
         if geom_id is not None:
             self._carried[geom_id] = True
+            if data is not None:
+                self._resting = self._near(geom_id, data, RESTING_M)
+        self._refresh()
+
+    def leave_rest(self) -> None:
+        """The held fruit is off what it rested on: its contacts with that count from now."""
+        self._resting = set()
+        self._refresh()
+
+    def _near(self, geom_id: int, data: mujoco.MjData, within: float) -> set[int]:
+        """The geoms other than the robot's and `geom_id` closer than `within` to it."""
+        model = self.world.model
+        out = set()
+        for g in np.flatnonzero(~self._robot_geom):
+            if g == geom_id or not (model.geom_contype[g] or model.geom_conaffinity[g]):
+                continue
+            if mujoco.mj_geomDistance(model, data, geom_id, int(g), within, None) < within:
+                out.add(int(g))
+        return out
 
     def add_payload(self, geom_id: int) -> None:
         """A fruit now in the robot's own bin: touching it is not an obstacle contact."""
@@ -68,6 +99,8 @@ class ContactMonitor:
     def _refresh(self) -> None:
         self._ignored[:] = False
         self._ignored[list(self.allowed_geoms | self.payload_geoms)] = True
+        self._rest[:] = False
+        self._rest[list(self._resting)] = True
 
     def new_attempt(self) -> ContactTally:
         """Close the current attempt's tally (added to the total) and start a fresh one."""
@@ -90,8 +123,8 @@ class ContactMonitor:
         # only generates the self pairs that are not excluded (parent/child, the SRDF's
         # disabled pairs), so any that touch are a real self-collision (e.g. the upper arm on
         # the pedestal); the held fruit against the cup is no contact of either kind
-        hit = (dist <= 0) & (((c1 != c2) & ~self._ignored[other] & ~self._carried[other])
-                             | (r1 & r2))  # fmt: skip
+        rested = ((g1 == self._held) | (g2 == self._held)) & self._rest[other]
+        hit = (dist <= 0) & (((c1 != c2) & ~self._ignored[other] & ~rested) | (r1 & r2))
         if not hit.any():
             return
         self.attempt.steps_in_contact += 1

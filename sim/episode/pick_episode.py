@@ -207,7 +207,7 @@ class PickEpisode(NearFruitMotions, BinDrops):
         self._event(f"{fruit.name}: stem gave way at {self.stems.peak_force_n:.1f} N")
         out.arm_time_s += self.exec.settle()  # the arm springs back as the stem lets go
         self.held = fruit.name
-        self.contacts.hold(fruit_geom)  # off its stem: its contacts are the robot's now
+        self.contacts.hold(fruit_geom, self.data)  # off its stem: its contacts count now
         payload = self._payload(fruit)
         out.stage = "retreat"
         self._retreated = False
@@ -221,6 +221,7 @@ class PickEpisode(NearFruitMotions, BinDrops):
                 return ""
             return self._retreat(fruit, line, pulled.progress, length, payload, out, True)
 
+        self.contacts.leave_rest()  # drawn back clear of what it rested on
         reason = self._to_drop(fruit, payload, out, back_off)
         if reason:  # recover() lets go of the fruit and waits for it to fall
             return self._fail(out, reason)

@@ -5,6 +5,7 @@ the clearance function against coal on random points of a scene."""
 
 import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from picksim.planner.collision.coal_reference import coal_shape
@@ -86,3 +87,28 @@ def test_a_drop_over_a_clear_bin_is_still_found(robot):
     arm = planner.drop_configuration(q, list(scene.fruit), fruit, np.random.default_rng(0), payload)
     assert arm is not None
     assert _fall_clearance(robot, scene, q, arm, fruit)[0] > 0.0
+
+
+def test_the_way_back_with_the_fruit_held_lifts_it_clear_of_its_board(robot):
+    """Shelf oranges hang 1 mm over their boards: a stance's approach line, run back with the
+    fruit in the cup (pull, retreat), must not bring the fruit closer and must end 1 cm clear
+    (coal's distances, the fruit where the cup holds it); the same line run the other way (the
+    fruit drawn down onto its board) is refused."""
+    scene = generators.generate("shelf", 9305)
+    planner = PickPlanner(robot, scene, "de-astar", 9305)
+    fruit = next(f for f in scene.fruit if f.name == "orange_0_0_0")
+    start = scene.base_start
+    q = robot.configuration(start.x, start.y, start.yaw, planner.home)
+    stance = planner.plan_stance(fruit, q, list(scene.fruit), np.random.default_rng(0))
+    line = stance.approach
+    assert planner.way_back_clear(line, fruit, list(scene.fruit))
+    assert not planner.way_back_clear(line[::-1], fruit, list(scene.fruit))
+    center = np.asarray(planner.held_payload(fruit).center)
+    data = robot.model.createData()
+    gaps = []
+    for qk in line:
+        pin.framesForwardKinematics(robot.model, data, qk)
+        at = data.oMf[robot.frame_id("tool")].act(center)
+        gaps.append(min(_coal_distance(at, fruit.radius, p) for p in scene.primitives))
+    assert gaps[-1] < 0.002  # it hangs that close to its board
+    assert gaps[0] >= 0.01 - 1e-4 and min(gaps) >= gaps[-1] - 2e-4

@@ -167,3 +167,37 @@ def test_a_held_fruit_touching_the_world_is_a_robot_contact(robot):
     monitor.hold(None)
     monitor.update(data)
     assert monitor.last_hit is None
+
+
+def test_what_a_held_fruit_rested_on_counts_once_it_is_drawn_clear(robot):
+    """An orange taken 1 mm over its shelf board sags onto it in the cup as it is drawn back:
+    that board is forgiven until the fruit has left it (`leave_rest`); anything else is not."""
+    fruit = SCENE.fruit[0]
+    board = _box_at(np.add(fruit.pos, (0.0, 0.0, -0.5)), 0.05, "board")
+    other = _box_at(np.add(fruit.pos, (0.0, 0.6, -0.5)), 0.05, "panel")
+    world = build_world(
+        dataclasses.replace(SCENE, primitives=(*SCENE.primitives, board, other)), robot
+    )
+    episode = PickEpisode(world, "de-astar", 0, None)
+    model, data = world.model, episode.data
+    geom = model.geom(f"fruit/{fruit.name}").id
+    adr = model.jnt_qposadr[model.body(f"fruit/{fruit.name}").jntadr[0]]
+    on_board = np.add(board.pos, (0.0, 0.0, 0.05 + fruit.radius + 0.001))
+    data.qpos[adr : adr + 3] = on_board  # 1 mm over the board
+    mujoco.mj_forward(model, data)
+    monitor = episode.contacts
+    monitor.allow({geom})
+    monitor.hold(geom, data)
+    data.qpos[adr : adr + 3] = np.add(on_board, (0.0, 0.0, -0.003))  # sagged onto it
+    mujoco.mj_forward(model, data)
+    monitor.update(data)
+    assert monitor.last_hit is None
+    data.qpos[adr : adr + 3] = other.pos  # into something else: counted
+    mujoco.mj_forward(model, data)
+    monitor.update(data)
+    assert monitor.last_hit is not None and monitor.last_hit[1] == "panel"
+    monitor.leave_rest()
+    data.qpos[adr : adr + 3] = np.add(on_board, (0.0, 0.0, -0.003))
+    mujoco.mj_forward(model, data)
+    monitor.update(data)
+    assert monitor.last_hit is not None and monitor.last_hit[1] == "board"
