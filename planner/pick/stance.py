@@ -50,6 +50,11 @@ arm was free by less than that under the planning model, then "in collision" at 
 no arm motion could start and the base could not leave, so every later fruit failed."""
 
 
+LINE_POSE_TOLERANCE = (0.003, 0.003, 0.003)
+"""(m, m, rad): how far off its stance the base may stop with the approach line still free
+(the base stops within 2 mm; the pre-grasp's own test takes BASE_POSE_TOLERANCE)."""
+
+
 @dataclass(frozen=True)
 class Stance:
     q_pregrasp: np.ndarray
@@ -191,6 +196,11 @@ def check_candidate(
         return None, f"approach line: {why}"
     if not np.all(checker.edges_valid(line[:-1], line[1:], DEFAULT_EDGE_RESOLUTION_RAD)):
         return None, "approach line in collision"
+    off = line_pose_errors(line)
+    if not np.all(checker.edges_valid(off[:, :-1].reshape(-1, line.shape[1]),
+                                      off[:, 1:].reshape(-1, line.shape[1]),
+                                      DEFAULT_EDGE_RESOLUTION_RAD)):  # fmt: skip
+        return None, "approach line in collision a base tracking error away"
     why = line_check(line) if line_check is not None else ""
     if why:
         return None, f"approach line: {why}"
@@ -198,6 +208,18 @@ def check_candidate(
     if why:
         return None, f"base cannot get there: {why}"
     return line, ""
+
+
+def line_pose_errors(line: np.ndarray) -> np.ndarray:
+    """(6, K, nq): the approach line's joint waypoints with the base off by
+    LINE_POSE_TOLERANCE along x, y and yaw, each way: the line the episode falls back on when
+    the base stopped that far off (shelf seed 9305, orange_0_0_3: 1.1 mm off, and the line
+    that had passed the check at the stance grazed a board 1 cm short of the fruit)."""
+    out = np.tile(np.asarray(line, dtype=float), (6, 1, 1))
+    for k, step in enumerate(LINE_POSE_TOLERANCE):
+        out[2 * k, :, k] += step
+        out[2 * k + 1, :, k] -= step
+    return out
 
 
 def base_pose_errors(q: np.ndarray) -> np.ndarray:
