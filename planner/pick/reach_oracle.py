@@ -273,7 +273,10 @@ class ReachOracle:
         rng = np.random.default_rng([self.seed, zlib.crc32(fruit.name.encode())])
         others = [f for f in self.hanging if f.name != fruit.name]
         self.checker = self.planner.whole_body_checker(others, None)
-        st = SearchTally(with_target=self.planner.whole_body_checker([*others, fruit], None))
+        st = SearchTally(
+            with_target=self.planner.whole_body_checker([*others, fruit], None),
+            line=self.planner.stance_tests(fruit, self.start, others).line,
+        )
         axis_verdict: dict[tuple, str] = {}
         batch: list[tuple] = []
         chunk = FIRST_CHUNK
@@ -363,6 +366,7 @@ class ReachOracle:
                 self.planner.base.base_ok,
                 lambda c: self._drive_check(c, st),
                 lambda c: self._arm_check(c, st),
+                st.line,
             )
             if line is None:
                 st.seen[qkey] = reason_class(why)

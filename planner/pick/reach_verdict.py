@@ -66,6 +66,9 @@ class SearchTally:
     footprints: dict = field(default_factory=dict)
     with_target: object = None
     """The static world with the target fruit hanging in it (driving, reaching the pre-grasp)."""
+    line: object = None
+    """The stance search's approach-line test (`StanceTests.line`: the robot's own boxes, the
+    way back with the fruit held)."""
     candidates: int = 0
     ik_solves: int = 0
     skipped: int = 0

@@ -89,6 +89,11 @@ class StanceSearch:
         return StanceTests(self.whole_body_checker(hanging, fruit), drive_check, arm_check,
                            line_check)  # fmt: skip
 
+    def stance_tests(self, fruit: Fruit, q: np.ndarray, hanging: list[Fruit]) -> StanceTests:
+        """The tests every stance for `fruit` must pass, the robot at q (the reachability
+        oracle judges its candidates with them too)."""
+        return self._stance_tests(fruit, q, hanging)
+
     def way_back_clear(self, line: np.ndarray, fruit: Fruit, hanging: list[Fruit]) -> bool:
         """Whether the approach `line` (K, nq: pre-grasp to contact), run back with the fruit
         in the cup (the pull, then the retreat), keeps the fruit RETREAT_CLEARANCE_M from

@@ -12,7 +12,8 @@ on the chord. A vertex that found no free move is not tried again until a neighb
 Pulling straightens a run between two bends only round by round (each vertex moves to its
 neighbours' chord); a greedy shortcut over the settled vertices straightens it at once. So the
 settled path is shortcut (`shortcut.greedy_pass`) and pulled again at `repass_segments`
-(`repass_rounds` each); the shorter of the two is the result. MBM, with de-astar's lattice
+(`repass_rounds` each); the shorter of the two is the result. The greedy pass only screens
+its shortcuts: the second pass's dense check covers them. MBM, with de-astar's lattice
 weight 2: table_pick mean length 5.677 -> 5.649, bookshelf_thin 6.08 -> 5.94, for 1-3 ms.
 
 Validity: the moves are screened at `screen_resolution`; the result is then checked at the
@@ -210,7 +211,11 @@ class Tightener:
         res = min(problem.resolution, opts.dense_resolution)
         taut = settle(pull_rounds(path, checker, opts), checker, res) if len(path) > 1 else None
         if taut is not None and len(taut) > 2 and opts.repass_segments and opts.repass_rounds:
-            cut = greedy_pass(taut, EdgeChecks(checker, opts.screen_resolution, res))
+            # screened only: the second pass's `settle` checks its result densely, and keeps
+            # the first pass's path where even the cut fails there (MBM: table_pick median
+            # 10.9 -> 7.7 ms, box 11.5 -> 9.3 ms; mean length 5.649 -> 5.650, 4.486 -> 4.497)
+            screen = opts.screen_resolution
+            cut = greedy_pass(taut, EdgeChecks(checker, screen, screen))
             again = dataclasses.replace(
                 opts, max_segments=opts.repass_segments, tighten_rounds=opts.repass_rounds
             )
