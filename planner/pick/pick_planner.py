@@ -59,13 +59,6 @@ PAYLOAD_MARGIN_M = 0.01
 convex-hull bulge to cover), so only the tracking error counts, amplified by the fruit's lever
 arm at the end of the chain."""
 PAYLOAD_LINK = "tool"
-RETREAT_CLEARANCE_M = 0.002
-"""What the fruit in the cup keeps from everything along the way back from the contact to the
-pre-grasp (the pull and the retreat run along that line; `way_back_clear`): a stance whose
-approach line, run back with the fruit held, brings the fruit closer is refused (shelf seeds
-9301 and 9305: three oranges were pulled back into the board below them)."""
-RETREAT_END_CLEARANCE_M = 0.01
-"""...and where the way back ends, the held fruit is this far from everything."""
 
 
 @dataclass(frozen=True)
@@ -275,17 +268,15 @@ class PickPlanner(StanceSearch):
             )
         return self._chassis
 
-    def held_payload(self, fruit: Fruit, clearance: float = PAYLOAD_MARGIN_M) -> Payload:
+    def held_payload(self, fruit: Fruit) -> Payload:
         """`fruit` as the cup will hold it: on the tool's axis, CONTACT_DEPTH_M past the TCP
-        (as the suction weld takes it), sized so that its clearance from obstacles is
-        `clearance` rather than PAYLOAD_MARGIN_M."""
+        (as the suction weld takes it)."""
         tool = self.robot.model.frames[self.robot.frame_id(PAYLOAD_LINK)].placement
         tcp = self.robot.model.frames[self.robot.tcp_frame_id].placement
         offset = (tool.inverse() * tcp).translation
         axis = offset / np.linalg.norm(offset)
         center = offset + axis * (fruit.radius - CONTACT_DEPTH_M)
-        radius = fruit.radius - (PAYLOAD_MARGIN_M - clearance)
-        return Payload(tuple(float(x) for x in center), radius)
+        return Payload(tuple(float(x) for x in center), fruit.radius)
 
     def _spheres_with(self, payload: Payload | None) -> dict:
         """The arm's spheres, plus the payload on the tool. The obstacles are inflated by

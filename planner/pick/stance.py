@@ -196,7 +196,7 @@ def check_candidate(
         return None, f"approach line: {why}"
     if not np.all(checker.edges_valid(line[:-1], line[1:], DEFAULT_EDGE_RESOLUTION_RAD)):
         return None, "approach line in collision"
-    off = line_pose_errors(line)
+    off = base_pose_errors(line, LINE_POSE_TOLERANCE)
     if not np.all(checker.edges_valid(off[:, :-1].reshape(-1, line.shape[1]),
                                       off[:, 1:].reshape(-1, line.shape[1]),
                                       DEFAULT_EDGE_RESOLUTION_RAD)):  # fmt: skip
@@ -210,24 +210,17 @@ def check_candidate(
     return line, ""
 
 
-def line_pose_errors(line: np.ndarray) -> np.ndarray:
-    """(6, K, nq): the approach line's joint waypoints with the base off by
-    LINE_POSE_TOLERANCE along x, y and yaw, each way: the line the episode falls back on when
-    the base stopped that far off (shelf seed 9305, orange_0_0_3: 1.1 mm off, and the line
-    that had passed the check at the stance grazed a board 1 cm short of the fruit)."""
-    out = np.tile(np.asarray(line, dtype=float), (6, 1, 1))
-    for k, step in enumerate(LINE_POSE_TOLERANCE):
-        out[2 * k, :, k] += step
-        out[2 * k + 1, :, k] -= step
-    return out
-
-
-def base_pose_errors(q: np.ndarray) -> np.ndarray:
-    """(6, nq): q with its base pose off by BASE_POSE_TOLERANCE along x, y and yaw, each way."""
-    out = np.tile(np.asarray(q, dtype=float), (6, 1))
-    for k, (axis, step) in enumerate(zip((0, 1, 2), BASE_POSE_TOLERANCE)):
-        out[2 * k, axis] += step
-        out[2 * k + 1, axis] -= step
+def base_pose_errors(q: np.ndarray, tolerance=BASE_POSE_TOLERANCE) -> np.ndarray:
+    """(6, ..., nq): q (a configuration (nq,) or a path (K, nq)) with its base pose off by
+    `tolerance` along x, y and yaw, each way. A stance's approach line is held to
+    LINE_POSE_TOLERANCE: the line the episode falls back on when the base stopped that far off
+    (shelf seed 9305, orange_0_0_3: 1.1 mm off, and the line that had passed the check at the
+    stance grazed a board 1 cm short of the fruit)."""
+    q = np.asarray(q, dtype=float)
+    out = np.repeat(q[None], 6, axis=0)
+    for k, step in enumerate(tolerance):
+        out[2 * k, ..., k] += step
+        out[2 * k + 1, ..., k] -= step
     return out
 
 

@@ -38,6 +38,15 @@ the start pose, all fruit hanging, 600 vs 3000: stances for 14 vs 16 fruit of sh
 ~1500-2000 solves."""
 
 
+RETREAT_CLEARANCE_M = 0.002
+"""What the fruit in the cup keeps from everything along the way back from the contact to the
+pre-grasp (the pull and the retreat run along that line; `way_back_clear`): a stance whose
+approach line, run back with the fruit held, brings the fruit closer is refused (shelf seeds
+9301 and 9305: three oranges were pulled back into the board below them)."""
+RETREAT_END_CLEARANCE_M = 0.01
+"""...and where the way back ends, the held fruit is this far from everything."""
+
+
 class StanceTests(NamedTuple):
     """What a stance for one fruit must pass (`check_candidate`'s arguments), the robot at the
     configuration it starts from."""
@@ -80,11 +89,9 @@ class StanceSearch:
             ok = self._chassis_checker().edges_valid(arm[:-1], arm[1:], DEFAULT_EDGE_RESOLUTION_RAD)
             if not np.all(ok):
                 return "touches the base or its bin"
-            return (
-                ""
-                if self.way_back_clear(line, fruit, hanging)
-                else ("the fruit, held, would come closer to something on the way back")
-            )
+            if not self.way_back_clear(line, fruit, hanging):
+                return "the fruit, held, would come closer to something on the way back"
+            return ""
 
         return StanceTests(self.whole_body_checker(hanging, fruit), drive_check, arm_check,
                            line_check)  # fmt: skip
@@ -102,11 +109,7 @@ class StanceSearch:
         RETREAT_END_CLEARANCE_M clear: the held fruit sags in the cup by a few mm, and one
         drawn back level over its board drags on it. Checked at the line's samples and their
         midpoints, the fruit where `held_payload` puts it, against the world without margins."""
-        from picksim.planner.pick.pick_planner import (
-            OBSTACLE_MARGIN_M,
-            RETREAT_CLEARANCE_M,
-            RETREAT_END_CLEARANCE_M,
-        )
+        from picksim.planner.pick.pick_planner import OBSTACLE_MARGIN_M  # builds on this
 
         line = np.asarray(line, dtype=float)
         qs = np.vstack([line, 0.5 * (line[:-1] + line[1:])]) if len(line) > 1 else line

@@ -47,9 +47,8 @@ class ContactMonitor:
         self._ignored = np.zeros(model.ngeom, dtype=bool)
         self._carried = self._robot_geom.copy()
         """The robot's geoms and the fruit held in the cup (`hold`)."""
-        self._resting: set[int] = set()
-        """What the held fruit rested on when the cup took it (`hold`), until `leave_rest`."""
         self._rest = np.zeros(model.ngeom, dtype=bool)
+        """What the held fruit rested on when the cup took it (`hold`), until `leave_rest`."""
         self._held = -1
         self.attempt = ContactTally()
         self.total = ContactTally()
@@ -67,18 +66,16 @@ class ContactMonitor:
         `data`: an orange 1 mm over its shelf board sags onto it in the cup as it is drawn
         back; the way back is planned to lift it clear, `StanceSearch.way_back_clear`)."""
         self._carried = self._robot_geom.copy()
-        self._resting = set()
+        self._rest[:] = False
         self._held = -1 if geom_id is None else int(geom_id)
         if geom_id is not None:
             self._carried[geom_id] = True
             if data is not None:
-                self._resting = self._near(geom_id, data, RESTING_M)
-        self._refresh()
+                self._rest[list(self._near(geom_id, data, RESTING_M))] = True
 
     def leave_rest(self) -> None:
         """The held fruit is off what it rested on: its contacts with that count from now."""
-        self._resting = set()
-        self._refresh()
+        self._rest[:] = False
 
     def _near(self, geom_id: int, data: mujoco.MjData, within: float) -> set[int]:
         """The geoms other than the robot's and `geom_id` closer than `within` to it."""
@@ -99,8 +96,6 @@ class ContactMonitor:
     def _refresh(self) -> None:
         self._ignored[:] = False
         self._ignored[list(self.allowed_geoms | self.payload_geoms)] = True
-        self._rest[:] = False
-        self._rest[list(self._resting)] = True
 
     def new_attempt(self) -> ContactTally:
         """Close the current attempt's tally (added to the total) and start a fresh one."""

@@ -4,6 +4,8 @@ where the drop is planned, and the fruit lands in the bin with no robot contact 
 drive is checked with the fruit in the cup: the whole-body checker with a payload refuses a
 configuration where only the fruit touches an obstacle."""
 
+import json
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -51,7 +53,7 @@ def test_a_drop_refused_at_the_stance_is_made_elsewhere(refused_run):
     moved = [e for e in events if "carrying the fruit to a drop at base" in e]
     assert len(moved) >= 1, events
     # the base went somewhere else to drop, and the drop there was planned and executed
-    at = np.array(eval(moved[0].rsplit("base ", 1)[1]))  # the event's [x, y, yaw]
+    at = np.array(json.loads(moved[0].rsplit("base ", 1)[1]))  # the event's [x, y, yaw]
     assert np.max(np.abs(at - refused[0])) >= 0.05
     assert any(e.startswith("drop elsewhere: arm path") for e in events)
     # MuJoCo judges: both fruit in the bin, no robot contact, no stop
