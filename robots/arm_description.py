@@ -43,9 +43,17 @@ UR_REACH_Q = (-0.22, -1.24, 1.73, -3.63, -1.35, 0.0)
 """An open-elbow UR pose reaching ahead of the base, cup forward (the UR5's 0.85 m at 1 m
 height): an IK seed that converges to open-elbow solutions (from the folded home pose, IK tends
 to stay folded and run the forearm into the shoulder)."""
-UR_ACCELERATION = (5.0, 5.0, 5.0, 6.0, 6.0, 6.0)
-"""rad/s^2. Shoulder and elbow: 5, the value of Universal Robots' own MoveIt configuration
-(ur_moveit_config joint_limits.yaml: "chosen conservatively"); wrists: 6. The URDFs have none."""
+UR_ACCELERATION = (10.0, 10.0, 10.0, 12.0, 12.0, 12.0)
+"""rad/s^2; the URDFs have none. Universal Robots' MoveIt configuration (ur_moveit_config
+joint_limits.yaml) gives 5 for every joint and says why: the robot has no acceleration limits,
+only torque limits, and 5 was "chosen conservatively"; higher values may suit an application.
+picksim used 5 (wrists 6) until issue 13 and now twice that, checked in MuJoCo against the
+torque limits the servos carry (`forcerange` = the URDF's effort): orchard seed 0, 16 picks,
+peak |force| / effort per joint (pan, lift, elbow, wrist 1-3) 0.32, 0.51, 0.90, 0.44, 0.52,
+0.13 against 0.23, 0.51, 0.90, 0.44, 0.51, 0.07 at the old limits (the elbow's and the lift's
+peaks come from the stem pull, not from accelerating), largest tracking error 12.7 mrad (12.1
+before; tube 50); arm-only cycle 5.50 -> 4.65 s (`/tmp` script hooking `mj_step`, issue 13's
+note)."""
 UR_SPHERE_COUNTS: dict[str, int] = {
     "base_link": 5,  # a flat disc: spheres are loose on it whatever their number
     "shoulder_link": 5,

@@ -2,8 +2,9 @@
 
 Arm position, velocity and effort limits come from the arm's URDF (example-robot-data's for the
 UR arms), with the overrides of its description; acceleration limits from the description
-(`arm_description.UR_ACCELERATION` for the UR arms: URDFs have none). Base limits describe a
-slow, safe mobile platform.
+(`arm_description.UR_ACCELERATION` for the UR arms: URDFs have none). Base limits are those of
+an omnidirectional platform of the kind sold with a UR5 on it (Clearpath's Ridgeback: its
+controller's limits, `BASE_VELOCITY`).
 """
 
 from __future__ import annotations
@@ -16,8 +17,13 @@ BASE_JOINTS: tuple[str, ...] = ("base_x", "base_y", "base_yaw")
 
 BASE_POSITION_RANGE_M = 100.0
 """The base slides are limited to +-this many metres; the scene's floor bounds are tighter."""
-BASE_VELOCITY = (0.5, 0.5, 1.0)  # m/s, m/s, rad/s
-BASE_ACCELERATION = (0.5, 0.5, 1.0)  # m/s^2, m/s^2, rad/s^2
+BASE_VELOCITY = (1.0, 1.0, 4.0)  # m/s, m/s, rad/s
+BASE_ACCELERATION = (1.0, 1.0, 25.0)  # m/s^2, m/s^2, rad/s^2
+"""The Clearpath Ridgeback's mecanum drive controller (ridgeback_control config/control.yaml:
+linear x and y 1.0 m/s and 1.0 m/s^2, angular z 4.0 rad/s and 25 rad/s^2). Until issue 13 the
+base had made-up "slow, safe" limits of half the speed and acceleration and a quarter of the
+turn rate; at these, orchard seed 0's yaw servo peaks at 0.53 of its effort, the whole robot's
+tracking error at 12.7 mrad."""
 BASE_EFFORT = (800.0, 800.0, 300.0)  # N, N, N m
 
 

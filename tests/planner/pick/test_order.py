@@ -18,6 +18,7 @@ from picksim.planner.pick.order import (
     two_opt,
 )
 from picksim.planner.pick.visit_plan import drive_seconds
+from picksim.robots.limits import BASE_ACCELERATION, BASE_VELOCITY
 
 
 def _instance(rng, n, asymmetric):
@@ -68,8 +69,10 @@ def test_trapezoid_times_match_the_closed_forms():
     edge = v * v / a  # the two profiles meet where the cruise shrinks to nothing
     assert trapezoid_s(edge, v, a) == pytest.approx(2 * np.sqrt(edge / a))
     assert trapezoid_s(0.0, v, a) == 0.0 and trapezoid_s(-2.0, v, a) == trapezoid_s(2.0, v, a)
-    assert drive_seconds(0.0, np.pi) == pytest.approx(trapezoid_s(np.pi, 1.0, 1.0))
-    assert drive_seconds(3.0, 0.1) == pytest.approx(trapezoid_s(3.0, 0.5, 0.5))
+    (vx, _, vyaw), (ax, _, ayaw) = BASE_VELOCITY, BASE_ACCELERATION
+    assert drive_seconds(0.0, np.pi) == pytest.approx(trapezoid_s(np.pi, vyaw, ayaw))
+    assert drive_seconds(3.0, 0.1) == pytest.approx(trapezoid_s(3.0, vx, ax))
+    assert drive_seconds(3.0, np.pi) == max(drive_seconds(3.0, 0), drive_seconds(0, np.pi))
 
 
 def test_unreachable_visits_are_avoided_and_never_crash_held_karp():
