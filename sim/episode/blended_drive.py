@@ -10,8 +10,9 @@ goal's, so the arm never touches its own base and bin on them), and every sample
 combined nine-joint motion, 10 ms apart, is checked by the whole-body checker that judges
 drives (arm spheres and hull pads against the world at the base pose of that moment, the
 chassis against the floor), edge by edge at the arm planner's step (`CHECK_STEP`). When the
-check fails, the unfold is done after the drive (and then the fold before it): the old
-sequence.
+check fails, the unfold starts later, with less of it run while the base still moves
+(`UNFOLD_OVERLAPS`); when none checks free, the unfold is done after the drive (and then the
+fold before it): the old sequence.
 """
 
 from __future__ import annotations
@@ -27,6 +28,12 @@ from picksim.planner.pick.base_path import EDGE_RESOLUTION
 from picksim.sim.episode.fruit_outcome import FruitOutcome
 from picksim.sim.episode.guarded_motion import FREE_SPEED_SCALE, GuardedMotion, executed
 
+UNFOLD_OVERLAPS = (1.0, 0.6, 0.3)
+"""Fractions of the unfold run while the base is still driving, tried in turn until the
+combined motion checks free: all of it (it ends with the drive), then later starts. At the
+Ridgeback's speeds the unfold alongside the whole end of the drive failed the check on 5 of
+21 drives of orchard seeds 0 and 8901 (the arm reaching into the tree before the base has
+arrived), and each then ran after the drive, ~1 s more per drive."""
 CHECK_STEP = min(EDGE_RESOLUTION, DEFAULT_EDGE_RESOLUTION_RAD)
 """The combined motion is checked at the finer of the base planner's step (m, rad) and the arm
 planner's (rad): every joint, base or arm, moves at most this much between checked samples."""
@@ -67,35 +74,57 @@ def _arm_leg(motion: GuardedMotion, start: np.ndarray, goal: np.ndarray,
 
 
 def _arm_at(fold: Trajectory | None, unfold: Trajectory | None, home: np.ndarray, t: np.ndarray,
-            total: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Arm positions and velocities at times t: the fold from 0, home, the unfold to `total`."""
+            begin: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Arm positions and velocities at times t: the fold from 0, home, the unfold from
+    `begin` on (held at its end after it)."""
     q = np.tile(home, (len(t), 1))
     qd = np.zeros_like(q)
     if fold is not None:
         for k in np.flatnonzero(t < fold.duration):
             q[k], qd[k] = fold.at(float(t[k]))
     if unfold is not None:
-        begin = total - unfold.duration
         for k in np.flatnonzero(t > begin):
             q[k], qd[k] = unfold.at(float(t[k] - begin))
     return q, qd
 
 
-def blend(motion: GuardedMotion, q: np.ndarray, base_goal: np.ndarray,
-          pregrasp: np.ndarray | None) -> Blend | None:  # fmt: skip
-    """The drive from q to `base_goal` with the fold (when the arm is not home) and, when
-    `pregrasp` (arm joints) is given, the unfold to it; None when a path cannot be planned or
-    the combined motion fails the whole-body check."""
+def timeline(drive_s: float, fold_s: float, unfold_s: float | None,
+             overlap: float) -> tuple[float, float]:  # fmt: skip
+    """When the unfold begins and when the blended motion ends: the fold runs from the
+    start (0 s long when there is none); the unfold starts once the fold is done and no
+    sooner than `overlap` of it before the drive ends; the motion ends with the later of the
+    drive and the unfold (or the fold, with no unfold)."""
+    if unfold_s is None:
+        return 0.0, max(drive_s, fold_s)
+    begin = max(fold_s, drive_s - overlap * unfold_s)
+    return begin, max(drive_s, begin + unfold_s)
+
+
+def blend(
+    motion: GuardedMotion,
+    q: np.ndarray,
+    base_goal: np.ndarray,
+    pregrasp: np.ndarray | None,
+    travel: np.ndarray | None = None,
+    overlaps: tuple[float, ...] = UNFOLD_OVERLAPS,
+) -> Blend | None:
+    """The drive from q to `base_goal` with the fold (when the arm is not at `travel`, the arm
+    joints it drives in: home unless given) and, when `pregrasp` (arm joints) is given, the
+    unfold to it, starting as early as `overlaps` allow; None when a path cannot be planned
+    or the combined motion fails the whole-body check. The base path is the one planned with
+    the arm home (the stance search's); the combined check judges it with the arm where it
+    really is."""
     robot, planner = motion.robot, motion.planner
     arm, base = robot.arm_slice, robot.base_slice
-    home = np.asarray(planner.home, dtype=float)
+    home = np.asarray(planner.home if travel is None else travel, dtype=float)
     others = motion.others()
     folded = np.asarray(q, dtype=float).copy()
-    folded[arm] = home
+    folded[arm] = planner.home
     plan = planner.base_path(folded, base_goal, others)  # the plan the stance search made
     if not plan.solved or len(plan.waypoints) < 2:
         return None
     drive = motion.drive_traj(folded, plan.waypoints)
+    folded[arm] = home
     path = np.tile(folded, (len(plan.waypoints), 1))
     path[:, base] = plan.waypoints
     plans, arm_rad, legs = {"base": path}, 0.0, {}
@@ -112,19 +141,21 @@ def blend(motion: GuardedMotion, q: np.ndarray, base_goal: np.ndarray,
         legs[stage], plans[stage] = leg
         arm_rad += path_length(leg[1][:, arm])
     fold, unfold = legs.get("home"), legs.get("pregrasp")
-    arm_s = sum(m.duration for m in legs.values())
-    total = max(drive.duration, arm_s)
-    n = max(2, int(np.ceil(total / 0.01)) + 1)
-    t = np.linspace(0.0, total, n)
-    pos = np.empty((n, robot.nq))
-    vel = np.empty((n, robot.nq))
-    for k, tk in enumerate(t):
-        pos[k], vel[k] = drive.at(float(tk))
-    pos[:, arm], vel[:, arm] = _arm_at(fold, unfold, home, t, total)
+    folded_at = fold.duration if fold is not None else 0.0
     whole = planner.whole_body_checker(others, None)
-    if not np.all(whole.edges_valid(pos[:-1], pos[1:], CHECK_STEP)):
-        return None
-    return Blend(Trajectory(t, pos, vel, "blended"), fold, unfold, plans, arm_rad)
+    unfold_s = unfold.duration if unfold is not None else None
+    for overlap in overlaps if unfold is not None else (1.0,):
+        begin, total = timeline(drive.duration, folded_at, unfold_s, overlap)
+        n = max(2, int(np.ceil(total / 0.01)) + 1)
+        t = np.linspace(0.0, total, n)
+        pos = np.empty((n, robot.nq))
+        vel = np.empty((n, robot.nq))
+        for k, tk in enumerate(t):
+            pos[k], vel[k] = drive.at(float(tk))
+        pos[:, arm], vel[:, arm] = _arm_at(fold, unfold, home, t, begin)
+        if np.all(whole.edges_valid(pos[:-1], pos[1:], CHECK_STEP)):
+            return Blend(Trajectory(t, pos, vel, "blended"), fold, unfold, plans, arm_rad)
+    return None
 
 
 def run_blend(motion: GuardedMotion, b: Blend, out: FruitOutcome) -> str:

@@ -331,30 +331,45 @@ class PickEpisode(NearFruitMotions, BinDrops):
     def _drive(self, stance: Stance, out: FruitOutcome) -> str:
         """The base to the stance, with the arm's fold (from the last drop) and unfold (to
         the pre-grasp) blended into the drive where the combined motion checks free
-        (`blended_drive`); else the unfold after the drive, and then the fold before it too,
-        each on its own."""
+        (`blended_drive`); else the unfold after the drive; else the fold before the drive
+        and the unfold blended in; else each on its own. Before all of these, from a drop: no
+        fold at all, the arm driving in its drop pose (over the bin, inside the footprint) and
+        going from there straight to the pre-grasp, where the combined motion checks free with all
+        of the unfold run alongside the drive (started later, it made drives slower than the
+        usual fold and unfold do)."""
         goal = stance.q_pregrasp[:3]
         q = self.exec.q()
         if np.max(np.abs(goal - q[:3])) < SAME_POSE:
             return ""
+        pregrasp = stance.q_pregrasp[self.robot.arm_slice]
         folded = self._at_home()
-        for unfold in (stance.q_pregrasp[self.robot.arm_slice], None):
-            if unfold is None and folded:
-                break
+        if not folded:  # the arm is where the last drop left it (`_try`)
+            planned = blend(self.motion, q, goal, pregrasp, q[self.robot.arm_slice], (1.0,))
+            if planned is not None:
+                return self._run_blend(planned, out, "way from the drop to the pre-grasp", True)
+        tries = [pregrasp] if folded else [pregrasp, None]
+        for unfold in tries:
             planned = blend(self.motion, q, goal, unfold)
             if planned is not None:
                 what = ("fold, " if not folded else "") + ("unfold" if unfold is not None else "")
-                self._event(f"{out.name}: drive of {planned.trajectory.duration:.1f} s with the"
-                            f" arm's {what.rstrip(', ')} blended in")  # fmt: skip
-                reason = run_blend(self.motion, planned, out)
-                self._at_pregrasp = not reason and unfold is not None
-                return reason
-        if not folded:
-            reason = self.motion.move_arm(self.planner.home, out, None, "home")
-            if reason:
-                return reason
-            self.motion.arm_history.clear()
+                return self._run_blend(planned, out, what.rstrip(", "), unfold is not None)
+        if folded:
+            return self.motion.drive(goal, out)
+        reason = self.motion.move_arm(self.planner.home, out, None, "home")
+        if reason:
+            return reason
+        self.motion.arm_history.clear()
+        planned = blend(self.motion, self.exec.q(), goal, pregrasp)
+        if planned is not None:
+            return self._run_blend(planned, out, "unfold", True)
         return self.motion.drive(goal, out)
+
+    def _run_blend(self, planned, out: FruitOutcome, what: str, unfolds: bool) -> str:
+        self._event(f"{out.name}: drive of {planned.trajectory.duration:.1f} s with the"
+                    f" arm's {what} blended in")  # fmt: skip
+        reason = run_blend(self.motion, planned, out)
+        self._at_pregrasp = not reason and unfolds
+        return reason
 
     def _next_from_here(self, fruit: Fruit) -> bool:
         """Whether the fruit picked next has a stance with the base where it stands (it is

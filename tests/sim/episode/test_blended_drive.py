@@ -1,4 +1,5 @@
-"""Drives with the arm's fold and unfold blended in: what runs passes the whole-body check at a
+"""Drives with the arm's fold and unfold (or, from a drop, its way straight to the pre-grasp)
+blended in: what runs passes the whole-body check at a
 finer step than the one that admitted it, MuJoCo sees no robot contact, the same fruit are
 picked as with the motions one after another, in less simulated time; and a blend the check
 refuses falls back to that sequence (orchard seed 901, four fruit: not a tuning seed)."""
@@ -17,8 +18,8 @@ def _episode(monkeypatch, refuse: bool):
     events, rechecks = [], []
     real = blended_drive.blend
 
-    def blend(motion, q, goal, pregrasp):
-        planned = real(motion, q, goal, pregrasp)
+    def blend(motion, q, goal, *args):
+        planned = real(motion, q, goal, *args)
         if planned is not None:
             whole = motion.planner.whole_body_checker(motion.others(), None)
             pos = planned.trajectory.positions
@@ -46,6 +47,8 @@ def both():
 def test_blended_drives_are_checked_free_and_save_time(both):
     (m, events, rechecks), (seq, seq_events, _) = both
     blends = [e for e in events if "blended in" in e]
+    # from a drop: driving in the drop pose where that checks free, else folded home
+    assert any("way from the drop to the pre-grasp" in e for e in blends), events
     assert any("fold, unfold" in e for e in blends), events
     assert rechecks and all(rechecks)  # every admitted blend is free at 4x the check's step
     assert m["robot_obstacle_contacts"] == 0 and m["contact_stops"] == 0
@@ -66,6 +69,17 @@ def test_the_fold_starts_with_the_drive_and_the_unfold_ends_with_it():
     fold = Trajectory(t, np.array([[1.0], [0.5], [0.0]]), np.full((3, 1), -1.0), "toppra")
     unfold = Trajectory(t, np.array([[0.0], [1.0], [2.0]]), np.full((3, 1), 2.0), "toppra")
     at = np.array([0.0, 0.5, 1.5, 2.5, 3.0])
-    q, qd = blended_drive._arm_at(fold, unfold, np.zeros(1), at, 3.0)
+    q, qd = blended_drive._arm_at(fold, unfold, np.zeros(1), at, 2.0)
     np.testing.assert_allclose(q[:, 0], [1.0, 0.5, 0.0, 1.0, 2.0])
     np.testing.assert_allclose(qd[:, 0], [-1.0, -1.0, 0.0, 2.0, 2.0])
+
+
+def test_a_later_unfold_overlaps_less_of_the_drive_and_never_the_fold():
+    timeline = blended_drive.timeline
+    assert timeline(3.0, 1.0, 1.0, 1.0) == (2.0, 3.0)  # all of it at the drive's end
+    assert timeline(3.0, 1.0, 1.0, 0.3) == pytest.approx((2.7, 3.7))  # 0.3 s of it
+    assert timeline(1.5, 1.0, 1.0, 1.0) == (1.0, 2.0)  # after the fold: the drive waits
+    assert timeline(3.0, 1.2, None, 1.0) == (0.0, 3.0)  # a fold alone
+    assert timeline(1.0, 1.2, None, 1.0) == (0.0, 1.2)
+    overlaps = blended_drive.UNFOLD_OVERLAPS
+    assert overlaps[0] == 1.0 and list(overlaps) == sorted(overlaps, reverse=True)
