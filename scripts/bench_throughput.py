@@ -10,8 +10,11 @@ raw `mj_step` time of the same simulated duration (mean and worst; recording on 
 the figures they judge, then the reasons of every fruit not picked.
 
 The raw `mj_step` time: the seed's world, the robot holding its start pose, 2000 steps timed,
-per step, times the episode's simulated steps. Run with --workers 1 for wall figures (two
-episodes at once on two cores share the memory bus and the caches).
+per step, times the episode's simulated steps (the issue's measure). An episode's own steps
+cost more than that (by its end 16 fruit lie in the bin, ~30 contacts), so the time spent
+inside `mj_step` during the episode is measured too, and wall over it is the overhead factor:
+what planning, Python and recording add to the physics actually run. Run with --workers 1
+for wall figures (two episodes at once on two cores share the memory bus and the caches).
 
     .venv/bin/python scripts/bench_throughput.py --seeds 7100:7150 --orders nearest two-opt de
 """
@@ -51,14 +54,26 @@ def raw_step_seconds(seed: int) -> tuple[float, float]:
 
 def episode(job: tuple[int, str, int | None, bool]) -> dict:
     seed, order, fruits, record = job
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        rrd = Path(tmp) / "episode.rrd" if record else None
-        m = run_pick("orchard", seed, "de-astar", fruits, rrd_path=rrd, order=order)
-        wall = time.perf_counter() - t0
+    stepped = [0.0]
+    real_step = mujoco.mj_step
+
+    def timed_step(*args):
+        t = time.perf_counter()
+        real_step(*args)
+        stepped[0] += time.perf_counter() - t
+
+    mujoco.mj_step = timed_step  # this worker process only; every caller steps through it
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            rrd = Path(tmp) / "episode.rrd" if record else None
+            m = run_pick("orchard", seed, "de-astar", fruits, rrd_path=rrd, order=order)
+            wall = time.perf_counter() - t0
+    finally:
+        mujoco.mj_step = real_step
     per_step, timestep = raw_step_seconds(seed)
     raw = per_step * m["sim_time_s"] / timestep
-    return {"seed": seed, "order": order, "m": m, "wall": wall, "raw": raw}
+    return {"seed": seed, "order": order, "m": m, "wall": wall, "raw": raw, "steps": stepped[0]}
 
 
 def _mean_worst(values: list[float], worst=max) -> str:
@@ -88,6 +103,7 @@ def main() -> None:
         "order", "episodes", "picked/reachable", "contact episodes", "episode s",
         "cycle s with base (target <= 7.0)", "cycle s arm only (target <= 5.0)",
         "picks/h (target >= 500)", "drives per pick", "wall / raw mj_step (target <= 2)",
+        "wall / the episode's mj_step",
     ]  # fmt: skip
     print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
     for o in args.orders:
@@ -105,6 +121,7 @@ def main() -> None:
             _mean_worst([m["picks_per_hour"] for m in ms], min),
             f"{sum(m['base_drives'] for m in ms) / max(picked, 1):.2f}",
             _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["raw"] for s in range(a, b)]),
+            _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["steps"] for s in range(a, b)]),
         ]
         print("| " + " | ".join(cells) + " |")
     if "nearest" in args.orders:
@@ -127,11 +144,12 @@ def main() -> None:
             if not f["picked"]
         )
         print(f"{o}: " + ("; ".join(f"{n} x {why}" for why, n in reasons.most_common()) or "none"))
-    print("\nper episode: seed order picked/reachable sim_s wall_s raw_mj_step_s")
+    print("\nper episode: seed order picked/reachable sim_s wall_s raw_mj_step_s "
+          "episode_mj_step_s")  # fmt: skip
     for r in rows:
         m = r["m"]
         print(f"{r['seed']} {r['order']} {m['fruits_picked']}/{m['fruits_reachable']} "
-              f"{m['sim_time_s']:.1f} {r['wall']:.1f} {r['raw']:.1f}")  # fmt: skip
+              f"{m['sim_time_s']:.1f} {r['wall']:.1f} {r['raw']:.1f} {r['steps']:.1f}")  # fmt: skip
 
 
 if __name__ == "__main__":
