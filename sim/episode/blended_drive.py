@@ -41,8 +41,9 @@ planner's (rad): every joint, base or arm, moves at most this much between check
 
 @dataclass(frozen=True)
 class Blend:
-    """A drive with the arm motions that go with it: `fold` (from the arm's start to home,
-    or None) and `unfold` (home to the goal's pre-grasp, or None), their arm paths' lengths."""
+    """A drive with the arm motions that go with it: `fold` (from the arm's start to the pose
+    it drives in, home unless `blend` is given another; or None) and `unfold` (from there to
+    the goal's pre-grasp, or None), their arm paths' lengths."""
 
     trajectory: Trajectory
     fold: Trajectory | None
@@ -73,11 +74,11 @@ def _arm_leg(motion: GuardedMotion, start: np.ndarray, goal: np.ndarray,
     return motion.arm_traj(plan.waypoints, FREE_SPEED_SCALE, checker), path
 
 
-def _arm_at(fold: Trajectory | None, unfold: Trajectory | None, home: np.ndarray, t: np.ndarray,
-            begin: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Arm positions and velocities at times t: the fold from 0, home, the unfold from
-    `begin` on (held at its end after it)."""
-    q = np.tile(home, (len(t), 1))
+def _arm_at(fold: Trajectory | None, unfold: Trajectory | None, travel: np.ndarray,
+            t: np.ndarray, begin: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Arm positions and velocities at times t: the fold from 0, `travel` (home, or the pose
+    the arm drives in), the unfold from `begin` on (held at its end after it)."""
+    q = np.tile(travel, (len(t), 1))
     qd = np.zeros_like(q)
     if fold is not None:
         for k in np.flatnonzero(t < fold.duration):
@@ -116,7 +117,7 @@ def blend(
     really is."""
     robot, planner = motion.robot, motion.planner
     arm, base = robot.arm_slice, robot.base_slice
-    home = np.asarray(planner.home if travel is None else travel, dtype=float)
+    travel = np.asarray(planner.home if travel is None else travel, dtype=float)
     others = motion.others()
     folded = np.asarray(q, dtype=float).copy()
     folded[arm] = planner.home
@@ -124,13 +125,14 @@ def blend(
     if not plan.solved or len(plan.waypoints) < 2:
         return None
     drive = motion.drive_traj(folded, plan.waypoints)
-    folded[arm] = home
-    path = np.tile(folded, (len(plan.waypoints), 1))
+    driving = folded.copy()  # the robot as it drives: the arm at `travel`
+    driving[arm] = travel
+    path = np.tile(driving, (len(plan.waypoints), 1))
     path[:, base] = plan.waypoints
     plans, arm_rad, legs = {"base": path}, 0.0, {}
-    at_goal = folded.copy()
+    at_goal = driving.copy()
     at_goal[base] = base_goal
-    todo = {"home": (q, home) if np.max(np.abs(q[arm] - home)) > 1e-9 else None,
+    todo = {"home": (q, travel) if np.max(np.abs(q[arm] - travel)) > 1e-9 else None,
             "pregrasp": (at_goal, pregrasp) if pregrasp is not None else None}  # fmt: skip
     for stage, ends in todo.items():
         if ends is None:
@@ -152,7 +154,7 @@ def blend(
         vel = np.empty((n, robot.nq))
         for k, tk in enumerate(t):
             pos[k], vel[k] = drive.at(float(tk))
-        pos[:, arm], vel[:, arm] = _arm_at(fold, unfold, home, t, begin)
+        pos[:, arm], vel[:, arm] = _arm_at(fold, unfold, travel, t, begin)
         if np.all(whole.edges_valid(pos[:-1], pos[1:], CHECK_STEP)):
             return Blend(Trajectory(t, pos, vel, "blended"), fold, unfold, plans, arm_rad)
     return None

@@ -25,7 +25,7 @@ from picksim.sim.episode.approach import (
     line_duration,
 )
 from picksim.sim.episode.bin_drops import RELEASE_WAIT_S, BinDrops
-from picksim.sim.episode.blended_drive import blend, run_blend
+from picksim.sim.episode.blended_drive import UNFOLD_OVERLAPS, Blend, blend, run_blend
 from picksim.sim.episode.contact_monitor import ContactMonitor
 from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
@@ -329,46 +329,43 @@ class PickEpisode(NearFruitMotions, BinDrops):
         return q
 
     def _drive(self, stance: Stance, out: FruitOutcome) -> str:
-        """The base to the stance, with the arm's fold (from the last drop) and unfold (to
-        the pre-grasp) blended into the drive where the combined motion checks free
-        (`blended_drive`); else the unfold after the drive; else the fold before the drive
-        and the unfold blended in; else each on its own. Before all of these, from a drop: no
-        fold at all, the arm driving in its drop pose (over the bin, inside the footprint) and
-        going from there straight to the pre-grasp, where the combined motion checks free with all
-        of the unfold run alongside the drive (started later, it made drives slower than the
-        usual fold and unfold do)."""
+        """The base to the stance, the arm's motions blended into the drive where the combined
+        motion checks free (`blended_drive`). From a drop, in turn: no fold at all, the arm
+        driving in its drop pose (over the bin, inside the footprint) and going from there
+        straight to the pre-grasp, with all of that alongside the drive (started later, it
+        made drives slower than the usual fold and unfold do); the fold and the unfold; the
+        fold alone (the unfold after the drive); else the fold before the drive. From home
+        (or once folded): the unfold blended in, else the drive alone."""
         goal = stance.q_pregrasp[:3]
         q = self.exec.q()
         if np.max(np.abs(goal - q[:3])) < SAME_POSE:
             return ""
         pregrasp = stance.q_pregrasp[self.robot.arm_slice]
-        folded = self._at_home()
-        if not folded:  # the arm is where the last drop left it (`_try`)
-            planned = blend(self.motion, q, goal, pregrasp, q[self.robot.arm_slice], (1.0,))
-            if planned is not None:
-                return self._run_blend(planned, out, "way from the drop to the pre-grasp", True)
-        tries = [pregrasp] if folded else [pregrasp, None]
-        for unfold in tries:
-            planned = blend(self.motion, q, goal, unfold)
-            if planned is not None:
-                what = ("fold, " if not folded else "") + ("unfold" if unfold is not None else "")
-                return self._run_blend(planned, out, what.rstrip(", "), unfold is not None)
-        if folded:
-            return self.motion.drive(goal, out)
-        reason = self.motion.move_arm(self.planner.home, out, None, "home")
-        if reason:
-            return reason
-        self.motion.arm_history.clear()
-        planned = blend(self.motion, self.exec.q(), goal, pregrasp)
+        if not self._at_home():  # the arm is where the last drop left it (`_try`)
+            from_drop = (
+                (pregrasp, q[self.robot.arm_slice], (1.0,), "way from the drop to the pre-grasp"),
+                (pregrasp, None, UNFOLD_OVERLAPS, "fold, unfold"),
+                (None, None, UNFOLD_OVERLAPS, "fold"),
+            )
+            for unfold, travel, overlaps, what in from_drop:
+                planned = blend(self.motion, q, goal, unfold, travel, overlaps)
+                if planned is not None:
+                    return self._run_blend(planned, out, what)
+            reason = self.motion.move_arm(self.planner.home, out, None, "home")
+            if reason:
+                return reason
+            self.motion.arm_history.clear()
+            q = self.exec.q()
+        planned = blend(self.motion, q, goal, pregrasp)
         if planned is not None:
-            return self._run_blend(planned, out, "unfold", True)
+            return self._run_blend(planned, out, "unfold")
         return self.motion.drive(goal, out)
 
-    def _run_blend(self, planned, out: FruitOutcome, what: str, unfolds: bool) -> str:
+    def _run_blend(self, planned: Blend, out: FruitOutcome, what: str) -> str:
         self._event(f"{out.name}: drive of {planned.trajectory.duration:.1f} s with the"
                     f" arm's {what} blended in")  # fmt: skip
         reason = run_blend(self.motion, planned, out)
-        self._at_pregrasp = not reason and unfolds
+        self._at_pregrasp = not reason and planned.unfold is not None
         return reason
 
     def _next_from_here(self, fruit: Fruit) -> bool:
