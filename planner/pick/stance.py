@@ -71,6 +71,10 @@ class StanceFailure:
     reason: str
     candidates_tried: int
     ik_failures: int
+    stance_exists: bool = False
+    """A stance passed every test but the arm's path from home, which the arm planner did not
+    find: the fruit is reachable (the reachability oracle says so too) and the planner
+    failed, not the fruit."""
 
 
 def _axis(bearing: float, tilt: float) -> np.ndarray:

@@ -30,6 +30,8 @@ from picksim.planner.pick.stance import (
 )
 from picksim.scenes.model import Fruit
 
+NO_HOME_PATH = "no arm path from home to the pre-grasp"
+"""The drive test's reason when the arm planner finds no path from home to a stance."""
 WIDE_IK_SOLVES = 3000
 """Budget of the wide stance search (batched IK solves) when the usual candidates fail. From
 the start pose, all fruit hanging, 600 vs 3000: stances for 14 vs 16 fruit of shelf seed 1002
@@ -213,7 +215,7 @@ class StanceSearch:
         plan = self.arm_path(start, stance_q[arm], hanging, None, None, effort)
         if plan.solved:
             return ""
-        return f"no arm path from home to the pre-grasp ({plan.status.value})"
+        return f"{NO_HOME_PATH} ({plan.status.value})"
 
     def _wide_stance(self, fruit, q, hanging, failure, tests: StanceTests):
         """When the usual candidates all fail: the reachability oracle's search (approach axes
@@ -238,6 +240,7 @@ class StanceSearch:
             lambda stance_q: tests.drive(stance_q, RETRY_EFFORT), tests.arm, tests.line,
         )  # fmt: skip
         if line is None:  # the oracle's tests, plus the arm path from home (`drive_check`)
-            return StanceFailure(f"wide search: {why}", tried, failure.ik_failures)
+            return StanceFailure(f"wide search: {why}", tried, failure.ik_failures,
+                                 NO_HOME_PATH in why)  # fmt: skip
         arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - self.robot.home_arm_q))
         return Stance(found.q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)

@@ -153,7 +153,11 @@ class PickEpisode(NearFruitMotions, BinDrops):
                                          planned)  # fmt: skip
         if isinstance(stance, StanceFailure):
             self.ik_failures += stance.ik_failures
-            out.reason = f"unreachable: {stance.reason} ({stance.candidates_tried} stances tried)"
+            tried = f"({stance.candidates_tried} stances tried)"
+            if stance.stance_exists:  # reachable: the arm planner failed, not the fruit
+                out.reachable = out.attempted = True
+                return self._fail(out, f"{stance.reason} {tried}")
+            out.reason = f"unreachable: {stance.reason} {tried}"
             self._event(f"{fruit.name}: {out.reason}", "WARN")
             return out
         assert isinstance(stance, Stance)

@@ -142,3 +142,29 @@ def test_unreachable_fruit_is_recorded_and_the_episode_goes_on(tmp_path):
     assert not sky.reachable and not sky.picked and "unreachable" in sky.reason
     assert len(outcomes) == len(scene.fruit)
     assert any(o.picked for o in outcomes.values())
+
+
+def test_a_stance_whose_arm_path_the_planner_did_not_find_is_a_failure_not_unreachable(
+    monkeypatch,
+):
+    """Where the wide search finds a stance and only the arm's path from home is missing (the
+    planner's budget ran out), the fruit is reachable (the oracle says so too): it counts in
+    the denominator as a failed pick, never as unreachable."""
+    from picksim.planner.pick.stance import StanceFailure
+    from picksim.planner.pick.stance_search import NO_HOME_PATH, StanceSearch
+    from picksim.sim.evaluation.episode_job import run_pick
+
+    real = StanceSearch.stance
+    missing = f"wide search: base cannot get there: {NO_HOME_PATH} (budget_exhausted)"
+
+    def stance(self, fruit, *args, **kwargs):
+        if fruit.name == "apple_0_0_0":
+            return StanceFailure(missing, 7, 0, stance_exists=True)
+        return real(self, fruit, *args, **kwargs)
+
+    monkeypatch.setattr(StanceSearch, "stance", stance)
+    m = run_pick("orchard", 901, "de-astar", 2, order="nearest")
+    out = {f["name"]: f for f in m["fruit"]}["apple_0_0_0"]
+    assert out["reachable"] and out["attempted"] and not out["picked"]
+    assert out["stage"] == "stance" and out["reason"].startswith(missing), out["reason"]
+    assert m["fruits_reachable"] == 2 and m["fruits_picked"] == 1
