@@ -2,11 +2,14 @@
 
 The planners return piecewise-linear paths whose segments were collision-checked. TOPP-RA
 (toppra) times a cubic spline through the path's densified knots (knots close together keep the
-spline within a few milliradians of the checked segments, and corners slow it down). When a
-checker is given, the timed trajectory is sampled densely and re-checked; if the spline leaves
-free space, the path is timed instead as rest-to-rest trapezoids along the exact segments, which
-is slower but follows the checked path exactly. Before that, the spline is tried once more with
-knots 4x closer.
+spline within a few milliradians of the checked segments, and corners slow it down). TOPP-RA
+enforces the limits at its grid points only, and the spline's curvature at the path's corners
+makes the acceleration between them exceed the limits: the grid is refined where it does, and
+what is left is removed by slowing the result uniformly by exactly as much as its sampled peaks
+exceed the limits. When a checker is given, the timed trajectory is sampled densely and
+re-checked; if the spline leaves free space, the path is timed instead as rest-to-rest
+trapezoids along the exact segments, which is slower but follows the checked path exactly.
+Before that, the spline is tried once more with knots 4x closer.
 """
 
 from __future__ import annotations
@@ -25,9 +28,21 @@ KNOT_SPACINGS = (0.05, 0.0125)
 the first leaves free space, knots 4x closer keep it within a quarter of the deviation (orchard
 seed 902: a drop with the fruit in the cup, 8.1 s as rest-to-rest segments, was the only motion
 of the episode that needed them)."""
-TOPPRA_MARGIN = 0.9
-"""TOPP-RA enforces limits at grid points only; between them the sampled acceleration can exceed
-the limit by several percent, so it is given 90% of each limit."""
+GRID_PER_KNOT = 4
+"""TOPP-RA grid points per knot interval along the path, to begin with (at most 1000)."""
+REFINE_ABOVE = 1.02
+"""Grid intervals whose acceleration, sampled between the grid points, exceeds a limit by more
+than this factor are split (with two neighbours each side) into REFINE_SPLIT, and TOPP-RA runs
+again, at most REFINE_PASSES times; what overshoot is left is removed by slowing the whole
+trajectory uniformly. Measured on the 56 motions of orchard seed 0's episode (arm paths of
+40-65 waypoints, drives): the uniform grid alone overshoots by 7-16%; refined, the motions
+take 114.9 s in all against 123.4 s with the former blanket 90% of every limit (which did
+not even keep the acceleration within the limits: 2-5% over), for 0.68 s of timing against
+0.42 s. A grid dense around every waypoint instead took 4.3 s for 114.1 s."""
+REFINE_SPLIT = 8
+REFINE_PASSES = 2
+PEAK_SUBSAMPLES = 8
+"""Samples per grid interval at which the velocity and acceleration are checked."""
 
 
 def trapezoid_s(distance: float, velocity: float, acceleration: float) -> float:
@@ -88,6 +103,30 @@ def _dedupe(waypoints: np.ndarray) -> np.ndarray:
     return waypoints[keep]
 
 
+def _peaks(path, grid: np.ndarray, sd: np.ndarray, vmax: np.ndarray,
+           amax: np.ndarray) -> tuple[np.ndarray, float]:  # fmt: skip
+    """The timed path's acceleration over its limit, peak per grid interval, and the
+    velocity's over its limit, overall, sampled between the grid points. TOPP-RA's
+    constant-acceleration parametrisation makes sd^2 linear and sdd constant on each interval,
+    so the joint acceleration is path''(s) sd^2 + path'(s) sdd there."""
+    x = sd**2
+    sdd = 0.5 * np.diff(x) / np.diff(grid)
+    w = np.linspace(0.0, 1.0, PEAK_SUBSAMPLES + 1)
+    s = (grid[:-1, None] + np.diff(grid)[:, None] * w).ravel()
+    xs = np.maximum((x[:-1, None] + np.diff(x)[:, None] * w).ravel(), 0.0)
+    us = np.repeat(sdd, len(w))
+    acc = np.abs(path(s, 2) * xs[:, None] + path(s, 1) * us[:, None]) / amax
+    vel = np.abs(path(s, 1) * np.sqrt(xs)[:, None]) / vmax
+    return acc.max(axis=1).reshape(len(sdd), -1).max(axis=1), float(vel.max())
+
+
+def _refined(grid: np.ndarray, over: np.ndarray) -> np.ndarray:
+    bad = np.flatnonzero(over > REFINE_ABOVE)
+    near = np.unique(np.clip(bad[:, None] + np.arange(-2, 3), 0, len(grid) - 2))
+    w = np.linspace(0.0, 1.0, REFINE_SPLIT, endpoint=False)[1:]
+    return np.unique(np.r_[grid, (grid[near, None] + np.diff(grid)[near, None] * w).ravel()])
+
+
 def _toppra(knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
     path = ta.SplineInterpolator(s / s[-1], knots)
@@ -95,16 +134,23 @@ def _toppra(knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) ->
         ta_constraint.JointVelocityConstraint(np.stack([-vmax, vmax], axis=1)),
         ta_constraint.JointAccelerationConstraint(np.stack([-amax, amax], axis=1)),
     ]
-    gridpoints = np.linspace(0.0, 1.0, min(1000, max(100, 4 * len(knots))))
-    algo = ta_algo.TOPPRA(
-        constraints, path, gridpoints=gridpoints, parametrizer="ParametrizeConstAccel"
-    )
-    traj = algo.compute_trajectory(0.0, 0.0)
-    if traj is None:
-        raise RuntimeError("TOPP-RA found no feasible parametrisation")
-    n = max(2, int(np.ceil(traj.duration / dt)) + 1)
-    times = np.linspace(0.0, traj.duration, n)
-    return Trajectory(times, traj(times), traj(times, 1), "toppra")
+    grid = np.linspace(0.0, 1.0, min(1000, max(100, GRID_PER_KNOT * len(knots))))
+    for attempt in range(REFINE_PASSES + 1):
+        algo = ta_algo.TOPPRA(
+            constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
+        )
+        traj = algo.compute_trajectory(0.0, 0.0)
+        if traj is None:
+            raise RuntimeError("TOPP-RA found no feasible parametrisation")
+        over_a, over_v = _peaks(path, grid, algo.problem_data.sd_vec, vmax, amax)
+        if attempt == REFINE_PASSES or not np.any(over_a > REFINE_ABOVE):
+            break
+        grid = _refined(grid, over_a)
+    # Time scaled by k divides velocities by k and accelerations by k^2.
+    k = max(1.0, over_v, float(np.sqrt(over_a.max())))
+    n = max(2, int(np.ceil(k * traj.duration / dt)) + 1)
+    times = np.linspace(0.0, k * traj.duration, n)
+    return Trajectory(times, traj(times / k), traj(times / k, 1) / k, "toppra")
 
 
 def _trapezoid_profile(dist: float, v: float, a: float, t: np.ndarray) -> tuple:
@@ -162,7 +208,7 @@ def time_parametrize(
         return Trajectory(np.zeros(1), wp.copy(), zeros, "hold")
     for spacing in KNOT_SPACINGS:
         try:
-            traj = _toppra(_densify(wp, spacing), TOPPRA_MARGIN * vmax, TOPPRA_MARGIN * amax, dt)
+            traj = _toppra(_densify(wp, spacing), vmax, amax, dt)
         except (RuntimeError, ValueError):
             continue
         if checker is None or _trajectory_valid(traj, checker, resolution):

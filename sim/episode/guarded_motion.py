@@ -28,9 +28,10 @@ from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.world import World
 
 FREE_SPEED_SCALE = 1.0
-"""Free arm motions are timed (TOPP-RA) at this fraction of the joint limits (TOPP-RA keeps its
-own 10% margin: `timing.TOPPRA_MARGIN`). Was 0.6: orchard seed 7001 at 1.0 ran its arm motions
-25% faster (arm-only cycle 10.9 -> 8.8 s), with 12 mrad of largest tracking error (tube: 50)."""
+"""Free arm motions are timed (TOPP-RA) at this fraction of the joint limits (the timing meets
+them exactly at its sampled peaks: `planner.arm.timing`). Was 0.6: orchard seed 7001 at 1.0
+ran its arm motions 25% faster (arm-only cycle 10.9 -> 8.8 s), with 12 mrad of largest
+tracking error (tube: 50)."""
 PAYLOAD_SNUG_M = PAYLOAD_MARGIN_M - 0.002
 """How much of the held fruit's margin a motion gives up when it starts inside it (and only
 then): the fruit keeps 2 mm from the real obstacles instead of PAYLOAD_MARGIN_M. Shelf seeds

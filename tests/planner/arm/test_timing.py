@@ -25,6 +25,35 @@ def test_toppra_respects_limits_and_hits_endpoints():
     _check_limits(traj)
 
 
+@pytest.mark.parametrize("seed", range(8))
+def test_paths_with_corners_meet_the_limits_at_every_sample_and_are_not_slowed_more(seed):
+    """TOPP-RA enforces limits at grid points only, and at the corners the spline's
+    acceleration between them overshoots (7-16% on such paths): the timed
+    samples stay within 0.2% of every limit, and the trajectory is no more than 3% slower than
+    TOPP-RA's own (unchecked) parametrisation at the limits on a 16x finer uniform grid."""
+    import toppra as ta
+    import toppra.algorithm as ta_algo
+    import toppra.constraint as ta_constraint
+
+    from picksim.planner.arm.timing import _densify
+
+    rng = np.random.default_rng(100 + seed)
+    wp = np.cumsum(rng.uniform(-1.2, 1.2, (int(rng.integers(3, 7)), 3)), axis=0)
+    traj = time_parametrize(wp, V, A)
+    assert traj.method == "toppra"
+    _check_limits(traj, slack=1.002)
+    knots = _densify(wp, 0.05)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
+    fine = ta_algo.TOPPRA(
+        [ta_constraint.JointVelocityConstraint(np.stack([-V, V], 1)),
+         ta_constraint.JointAccelerationConstraint(np.stack([-A, A], 1))],
+        ta.SplineInterpolator(s / s[-1], knots),
+        gridpoints=np.linspace(0, 1, 64 * len(knots)),
+        parametrizer="ParametrizeConstAccel",
+    ).compute_trajectory(0.0, 0.0)  # fmt: skip
+    assert fine.duration <= traj.duration <= 1.03 * fine.duration
+
+
 def test_duration_is_not_slower_than_rest_to_rest():
     from picksim.planner.arm.timing import _segments
 
@@ -35,12 +64,12 @@ def test_duration_is_not_slower_than_rest_to_rest():
 @pytest.mark.parametrize("seed", range(6))
 def test_joint_move_s_is_the_time_of_a_straight_time_optimal_move(seed):
     """Along a straight joint segment the time-optimal move is the slowest joint's
-    trapezoid; TOPP-RA (given 90% of each limit) takes at most 1/0.9 of it, never less."""
+    trapezoid; the timing takes it to within 1% (and one sample), never less."""
     rng = np.random.default_rng(seed)
     a, b = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
     bound = joint_move_s(a, b, V, A)
     taken = time_parametrize(np.array([a, b]), V, A).duration
-    assert bound <= taken + 0.01 <= bound / 0.9 + 0.03
+    assert bound <= taken + 0.01 <= bound * 1.01 + 0.02
     assert joint_move_s(a, a, V, A) == 0.0
 
 

@@ -2,7 +2,9 @@
 blended in: what runs passes the whole-body check at a
 finer step than the one that admitted it, MuJoCo sees no robot contact, the same fruit are
 picked as with the motions one after another, in less simulated time; and a blend the check
-refuses falls back to that sequence (orchard seed 901, four fruit: not a tuning seed)."""
+refuses falls back to that sequence (orchard seed 904, four fruit: not a tuning seed; it has
+both kinds of blend from a drop since the motions run at the limits: seed 901, used before,
+now blends every drive from the drop pose)."""
 
 import numpy as np
 import pytest
@@ -11,7 +13,7 @@ from picksim.planner.arm.timing import Trajectory
 from picksim.sim.episode import blended_drive, pick_episode
 from picksim.sim.evaluation.episode_job import run_pick
 
-SEED = 901
+SEED = 904
 
 
 def _episode(monkeypatch, refuse: bool):
