@@ -210,29 +210,26 @@ class BasePlanner:
         return out
 
     def _shortcut(self, q, xy, yaw0, yaw1, checker) -> np.ndarray:
-        """Greedy line of sight between the first and last grid points (the escape segments out
-        of and into the stances stay as they are): from each kept point, jump to the farthest
-        point reachable by a straight segment that the whole-body checker accepts. Returns the
-        configurations (K, nq) along the kept points, with the yaw each was checked at (the
-        yaw blended over the grid path: what is driven is what was checked)."""
+        """Greedy line of sight over the whole polyline, the start and the goal included: from
+        each kept point, jump to the farthest point reachable by a straight segment (the yaw
+        blended linearly along it) that the whole-body checker accepts. Returns the
+        configurations (K, nq) at the kept points, with the yaw each was checked at: what is
+        driven is what was checked. The escape segments out of and into the stances (yaw
+        held, `_configs`) are kept only where no straight move replaces them: every corner
+        left is one where the base slows down (orchard seed 9542, the 16 drives between its
+        plan's stances: 64.0 s timed with them kept always, 52.3 s shortcut; a 9 cm move
+        took 2.1 s as three segments, 0.6 s as one)."""
         full = self._configs(q, xy, yaw0, yaw1)
-        if len(xy) <= 3:
-            return full
-        inner = xy[1:-1]
-        kept = [0]
-        i = 0
-        while i < len(inner) - 1:
-            j = len(inner) - 1
+        kept, i = [0], 0
+        while i < len(full) - 1:
+            j = len(full) - 1
             while j > i + 1:
-                seg = np.tile(full[1], (2, 1))
-                seg[:, :2] = inner[[i, j]]
-                seg[:, 2] = full[1 + np.array([i, j]), 2]
-                if checker.edges_valid(seg[:1], seg[1:], EDGE_RESOLUTION)[0]:
+                if checker.edges_valid(full[i : i + 1], full[j : j + 1], EDGE_RESOLUTION)[0]:
                     break
                 j -= 1
             kept.append(j)
             i = j
-        return full[[0, *(1 + k for k in kept), len(full) - 1]]
+        return full[kept]
 
     def _escape(self, q: np.ndarray, checker: ValidityChecker):
         """How to judge the first move when the base starts inside its footprint margin (a

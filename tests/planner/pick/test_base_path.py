@@ -39,6 +39,21 @@ def test_path_is_valid_and_ends_exactly(robot, setting):
     assert plan.stats.lengths["shortcut"] <= 1.05 * straight
 
 
+@pytest.mark.parametrize("goal", [(4.0, 1.4, 1.2), (1.9, 1.5, -0.4), (-1.2, 1.6, 2.8)])
+def test_a_drive_whose_straight_move_is_free_is_one_segment(robot, setting, goal):
+    """No corner where none is needed (the base slows down at every one): the escape
+    segments out of the start and into the goal are shortcut too when the straight move,
+    the yaw blended along it, is free."""
+    scene, planner, checker = setting
+    q = robot.configuration(scene.base_start.x, scene.base_start.y, 0.0)
+    g = q.copy()
+    g[:3] = goal
+    assert checker.edges_valid(q[None], g[None], 0.005)[0]  # the straight move is free here
+    plan = planner.base.plan(q, np.asarray(goal), checker)
+    assert plan.solved, plan.reason
+    assert len(plan.waypoints) == 2, plan.waypoints
+
+
 def test_around_a_tree_row_and_distance_field_agree(robot, setting):
     scene, planner, checker = setting
     q = robot.configuration(scene.base_start.x, scene.base_start.y, 0.0)
