@@ -22,6 +22,7 @@ for wall figures (two episodes at once on two cores share the memory bus and the
 from __future__ import annotations
 
 import argparse
+import json
 import tempfile
 import time
 from collections import Counter
@@ -88,7 +89,12 @@ def main() -> None:
     ap.add_argument("--fruits", type=int, default=None)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--record", action="store_true", help="record every episode (.rrd)")
+    ap.add_argument("--json", type=Path, default=None,
+                    help="also write every episode's metrics (and its wall, raw and in-episode "
+                         "mj_step seconds) to this file, for paired analyses")  # fmt: skip
     args = ap.parse_args()
+    if args.json is not None and not args.json.parent.is_dir():
+        ap.error(f"--json: no folder {args.json.parent}")
     a, b = (int(x) for x in args.seeds.split(":"))
     host = provenance.host()
     print(f"machine: {host['cpu']}, {host['cores']} cores; git {provenance.git_revision()}; "
@@ -97,6 +103,8 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(episode, jobs))
     by = {(r["seed"], r["order"]): r for r in rows}
+    if args.json is not None:
+        args.json.write_text(json.dumps(rows, indent=1))
     print(f"\norchard seeds {a}:{b}, recording {'on' if args.record else 'off'}, "
           f"{args.workers} worker(s)\n")  # fmt: skip
     head = [

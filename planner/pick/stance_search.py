@@ -182,14 +182,21 @@ class StanceSearch:
         hanging: list[Fruit],
         rng: np.random.Generator,
         planned: Stance | None = None,
+        stay_first: bool = True,
     ) -> Stance | StanceFailure:
         """Where to stand to pick `fruit`, the robot at q: the base where it is, if the arm
         reaches the fruit from there; else `planned` (the visit plan's), if it still passes
-        every test; else the search (`find_stance`, then the wide search)."""
+        every test; else the search (`find_stance`, then the wide search). With
+        `stay_first=False` (the visit plan drives to this fruit: its arm is quicker from a
+        stance of its own), the base where it is comes after the search, before the wide
+        search: never is a fruit called unreachable that the arm reaches from there."""
         t0 = time.perf_counter()
         tests = self._stance_tests(fruit, q, hanging)
         self._base_plans = {}
-        out = self._stay(fruit, q, tests, rng, tests.drive)
+        if stay_first:
+            out = self._stay(fruit, q, tests, rng, tests.drive)
+        else:
+            out = StanceFailure("the base where it stands comes last", 0, 0)
         if not isinstance(out, Stance) and planned is not None:
             line, _ = check_candidate(
                 self.ik, planned.q_pregrasp, planned.contact_point, planned.axis, tests.checker,
@@ -199,20 +206,29 @@ class StanceSearch:
                 out = dataclasses.replace(planned, approach=line)
         if not isinstance(out, Stance):
             out = self._find(fruit, q, tests, rng, tests.drive)
+        if not isinstance(out, Stance) and not stay_first:
+            stayed = self._stay(fruit, q, tests, rng, tests.drive)
+            if isinstance(stayed, Stance):
+                out = stayed
         if isinstance(out, StanceFailure) and WIDE_IK_SOLVES > 0:
             out = self._wide_stance(fruit, q, hanging, out, tests)
         self.timer.add("stance", time.perf_counter() - t0)
         return out
 
-    def _pregrasp_reach(self, stance_q: np.ndarray, hanging: list[Fruit], effort: int = 1) -> str:
-        """Why the arm, folded at home over the stance's base pose, has no path to the stance's
-        pre-grasp ("" if it has one): the motion the episode runs once the base is there (every
-        fruit, the target too, an obstacle). An IK solution can sit in a pocket of the free
-        space that the arm cannot enter from home with the base held there."""
+    def pregrasp_path(self, stance_q: np.ndarray, hanging: list[Fruit], effort: int = 1):
+        """The arm's path from home, folded over the stance's base pose, to the stance's
+        pre-grasp (every fruit, the target too, an obstacle): the motion the episode runs
+        once the base is there."""
         start = np.asarray(stance_q, dtype=float).copy()
         arm = self.robot.arm_slice
         start[arm] = self.home
-        plan = self.arm_path(start, stance_q[arm], hanging, None, None, effort)
+        return self.arm_path(start, stance_q[arm], hanging, None, None, effort)
+
+    def _pregrasp_reach(self, stance_q: np.ndarray, hanging: list[Fruit], effort: int = 1) -> str:
+        """Why the arm, folded at home over the stance's base pose, has no path to the stance's
+        pre-grasp ("" if it has one, `pregrasp_path`). An IK solution can sit in a pocket of
+        the free space that the arm cannot enter from home with the base held there."""
+        plan = self.pregrasp_path(stance_q, hanging, effort)
         if plan.solved:
             return ""
         return f"{NO_HOME_PATH} ({plan.status.value})"

@@ -7,18 +7,25 @@ order that makes the drives between them cheapest (`order`).
 2. Fruit j can share fruit i's stance when the arm reaches j with the base where i's stance
    puts it (`find_stay_stance`, arm-only IK under the same tests). Close neighbours with no
    common stance get one searched for them together (`PickPlanner.plan_stance(partner=)`).
-3. Fruit are grouped by the stance they are picked from (greedy set cover, `_groups`): one
+3. A share is declined where it costs the arm more than it saves the base: j's pre-grasp
+   from i's stance can sit round the base or behind branches (orchard seed 9542: a shared
+   pick whose arm paths, to the pre-grasp and then to the bin, took 4.9 and 5.8 s, where a
+   drive of ~2.5 s to the fruit's own stance was the alternative). The arm's path from home
+   to each pre-grasp is planned and timed (`arm_seconds`), and the share kept only while
+   SHARE_TRIPS x (its time - the time from j's own stance) <= the drive between the stances.
+4. Fruit are grouped by the stance they are picked from (greedy set cover, `_groups`): one
    drive per group.
-4. A drive costs the driving distance over the free floor (one Dijkstra per stance) and the
+5. A drive costs the driving distance over the free floor (one Dijkstra per stance) and the
    turn, each as a rest-to-rest trapezoid within the base's limits; the slower of the two.
-   Arm time is the same in every order and is left out.
-5. The order of the groups minimises the sum over the tour (`order.ORDERS`); inside a group
+   Arm time is left out of the order: with the stances fixed, the order does not change it.
+6. The order of the groups minimises the sum over the tour (`order.ORDERS`); inside a group
    the stance's own fruit goes first.
 
 The episode then visits fruit in this order. Where the plan has the next fruit share a
 stance, the episode stands at that stance (re-checked when its fruit comes up); every other
 stance is searched from where the robot is then (cheaper from there than one planned from
-the start). A fruit that fails is skipped: the rest of the order stands.
+the start), the base where it stands tried only after that search (the plan drives there).
+A fruit that fails is skipped: the rest of the order stands.
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from picksim.planner.arm.timing import trapezoid_s
+from picksim.planner.arm.timing import path_move_s, trapezoid_s
 from picksim.planner.pick.order import ORDERS, tour_cost
 from picksim.planner.pick.stance import Stance
 from picksim.robots.limits import BASE_ACCELERATION, BASE_VELOCITY
@@ -38,6 +45,10 @@ PARTNER_M = 0.6
 """Fruit this close (m) with no stance in common get a stance searched for them together."""
 PARTNER_CANDIDATES = 8
 """How many stance candidates that joint search tries."""
+SHARE_TRIPS = 2
+"""A fruit picked from another's stance moves the arm to its pre-grasp and back to the bin:
+the arm's extra time from there counts this many times against the drive that sharing saves
+(`_decline_slow_shares`)."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +67,12 @@ class VisitPlan:
     nearest_drive_s: float
     method: str
     seconds: float
+    declined: int = 0
+    """Shares the arm's time declined (`_decline_slow_shares`)."""
+
+    def same_group(self, a: str | None, b: str) -> bool:
+        """Whether fruit `a` and `b` are picked from one stance in this plan."""
+        return any(a in g and b in g for g in self.groups)
 
 
 def drive_seconds(distance_m: float, turn_rad: float) -> float:
@@ -87,12 +104,21 @@ def plan_visits(planner, fruit: list[Fruit], q: np.ndarray, hanging: list[Fruit]
     have = [f for f in fruit if f.name in stances]
     rest = [f for f in fruit if f.name not in stances]
     n = len(have)
-    share = np.zeros((n, n), dtype=bool)  # share[i, j]: j can be picked from i's stance
+    stays: dict[tuple[int, int], Stance] = {}  # (i, j): j's stance from i's base pose
+
+    def reach_row(i: int) -> None:
+        base_q = _folded(planner, stances[have[i].name])
+        for k in range(n):
+            stays.pop((i, k), None)
+            found = _stay(planner, have[k], base_q, hanging, rng) if k != i else None
+            if found is not None:
+                stays[(i, k)] = found
+
     for i in range(n):
-        for j in range(n):
-            if i != j:
-                share[i, j] = _shares(planner, have[j], _folded(planner, stances[have[i].name]),
-                                      hanging, rng)  # fmt: skip
+        reach_row(i)
+    share = np.zeros((n, n), dtype=bool)  # share[i, j]: j can be picked from i's stance
+    for i, j in stays:
+        share[i, j] = True
     for i in range(n):  # close neighbours with no common stance yet: look for one
         for j in range(n):
             near = np.linalg.norm(np.subtract(have[i].pos, have[j].pos)) <= PARTNER_M
@@ -101,17 +127,20 @@ def plan_visits(planner, fruit: list[Fruit], q: np.ndarray, hanging: list[Fruit]
             found = planner.plan_stance(have[i], q, hanging, rng, have[j], PARTNER_CANDIDATES)
             if isinstance(found, Stance):
                 stances[have[i].name] = found
-                share[i, :] = [k != i and _shares(planner, have[k], _folded(planner, found),
-                                                  hanging, rng) for k in range(n)]  # fmt: skip
+                reach_row(i)
+                share[i, :] = [(i, k) in stays for k in range(n)]
                 share[i, j] = True
+    poses = np.array([stances[f.name].q_pregrasp[:3] for f in have]).reshape(-1, 3)
+    fields = [planner.base.distance_field(p[:2]) for p in poses]
+    declined = _decline_slow_shares(planner, have, stances, stays, share, poses, fields, hanging)
     groups = _groups(share)
     owners = [g[0] for g in groups]
-    poses = np.array([stances[have[i].name].q_pregrasp[:3] for i in owners]).reshape(-1, 3)
+    poses = poses[owners]
     first = planner.base.distance_field(q[:2])(poses[:, :2])
     start = np.array([drive_seconds(d, _turn(q[2], p[2])) for d, p in zip(first, poses)])
     cost = np.zeros((len(groups), len(groups)))
     for i in range(len(groups)):
-        travel = planner.base.distance_field(poses[i, :2])(poses[:, :2])
+        travel = fields[owners[i]](poses[:, :2])
         for j in range(len(groups)):
             if i != j:
                 cost[i, j] = drive_seconds(travel[j], _turn(poses[i, 2], poses[j, 2]))
@@ -128,6 +157,7 @@ def plan_visits(planner, fruit: list[Fruit], q: np.ndarray, hanging: list[Fruit]
         tour_cost(nearest, start, cost),
         method,
         time.perf_counter() - t0,
+        declined,
     )
 
 
@@ -154,9 +184,46 @@ def _folded(planner, stance: Stance) -> np.ndarray:
     return q
 
 
-def _shares(planner, fruit: Fruit, base_q: np.ndarray, hanging: list[Fruit],
-            rng: np.random.Generator) -> bool:  # fmt: skip
-    """The arm reaches `fruit` with the base at base_q's pose, under every stance test but
-    the drive (the base is there already; the episode checks the arm's path when it gets
-    there)."""
-    return isinstance(planner.stay_stance(fruit, base_q, hanging, rng, drive=False), Stance)
+def _stay(planner, fruit: Fruit, base_q: np.ndarray, hanging: list[Fruit],
+          rng: np.random.Generator) -> Stance | None:  # fmt: skip
+    """The stance from which the arm reaches `fruit` with the base at base_q's pose, under
+    every stance test but the drive (the base is there already; the episode checks the arm's
+    path when it gets there), or None."""
+    found = planner.stay_stance(fruit, base_q, hanging, rng, drive=False)
+    return found if isinstance(found, Stance) else None
+
+
+def arm_seconds(planner, stance: Stance, hanging: list[Fruit]) -> float:
+    """The arm's estimated seconds from home to the stance's pre-grasp, over the path the
+    planner finds (`pregrasp_path`, the usual budget: deterministic); inf without one."""
+    plan = planner.pregrasp_path(stance.q_pregrasp, hanging)
+    if not plan.solved:
+        return float("inf")
+    lim, arm = planner.robot.limits, planner.robot.arm_slice
+    return path_move_s(plan.waypoints, lim.velocity[arm], lim.acceleration[arm])
+
+
+def _decline_slow_shares(planner, have: list[Fruit], stances: dict[str, Stance],
+                         stays: dict[tuple[int, int], Stance], share: np.ndarray,
+                         poses: np.ndarray, fields: list, hanging: list[Fruit]) -> int:  # fmt: skip
+    """Unset share[i, j] where picking j from i's stance costs the arm more than the drive
+    to j's own stance saves (SHARE_TRIPS x the difference of their `arm_seconds`); how many
+    were unset. A share whose arm path is not found is declined; one whose own stance has
+    none is kept."""
+    own: dict[int, float] = {}
+    declined = 0
+    for i, j in zip(*np.nonzero(share)):
+        there = stays.get((int(i), int(j)))
+        if there is None:  # a partner stance: reaches j by construction
+            continue
+        if j not in own:
+            own[j] = arm_seconds(planner, stances[have[j].name], hanging)
+        extra = arm_seconds(planner, there, hanging)
+        if np.isinf(own[j]):
+            continue
+        saved = drive_seconds(float(fields[i](poses[j : j + 1, :2])[0]),
+                              _turn(poses[i, 2], poses[j, 2]))  # fmt: skip
+        if SHARE_TRIPS * (extra - own[j]) > saved:
+            share[i, j] = False
+            declined += 1
+    return declined

@@ -74,6 +74,7 @@ class PickEpisode(NearFruitMotions, BinDrops):
         self.planner = PickPlanner(self.robot, world.scene, planner, seed, planner_options)
         self.in_bin: set[str] = set()
         self._remaining: list[Fruit] = []  # the fruit not tried yet (`_next_from_here`)
+        self._previous: str | None = None  # the fruit tried last
         self._pending: tuple[str, Stance] | None = None  # the next fruit's shared stance
         self._from_drop = False  # the arm was left over the bin, to fold during the drive
         self._at_pregrasp = False  # the drive ended with the arm at the pre-grasp
@@ -148,9 +149,11 @@ class PickEpisode(NearFruitMotions, BinDrops):
         if pending is not None and pending[0] == fruit.name:
             stance = pending[1]  # found before the arm left the drop (`_next_from_here`)
         else:
-            planned = self.visit_plan.stances.get(fruit.name) if self.visit_plan else None
+            plan = self.visit_plan
+            planned = plan.stances.get(fruit.name) if plan else None
+            stay_first = plan is None or plan.same_group(self._previous, fruit.name)
             stance = self.planner.stance(fruit, self._folded_q(), self.others(), self.rng,
-                                         planned)  # fmt: skip
+                                         planned, stay_first)  # fmt: skip
         if isinstance(stance, StanceFailure):
             self.ik_failures += stance.ik_failures
             tried = f"({stance.candidates_tried} stances tried)"
@@ -379,6 +382,8 @@ class PickEpisode(NearFruitMotions, BinDrops):
         if not rest:
             return False
         nxt = self.next_fruit(rest)
+        if self.visit_plan is not None and not self.visit_plan.same_group(fruit.name, nxt.name):
+            return False  # the plan drives to it (its arm is quicker from a stance of its own)
         stance = self.planner.stay_stance(nxt, self.exec.q(), self.others(), self.rng)
         if not isinstance(stance, Stance):
             return False
@@ -397,6 +402,7 @@ class PickEpisode(NearFruitMotions, BinDrops):
             reason = f"not attempted: the arm could not get home ({stuck})"
             return FruitOutcome(fruit.name, not_attempted=True, stage="start", reason=reason)
         outcome = self.pick(fruit)
+        self._previous = fruit.name
         if not outcome.picked and outcome.attempted:
             self.recover(fruit)
         return outcome
@@ -420,7 +426,8 @@ class PickEpisode(NearFruitMotions, BinDrops):
             p = self.visit_plan
             self._event(
                 f"visit plan ({p.method}): {len(p.stances)} of {len(remaining)} fruit share their"
-                f" stance with the next, estimated driving {p.drive_s:.1f} s (nearest-first "
+                f" stance with the next ({p.declined} shares declined for the arm's time),"
+                f" estimated driving {p.drive_s:.1f} s (nearest-first "
                 f"{p.nearest_drive_s:.1f} s), planned in {p.seconds:.1f} s"
             )
         retry: list[tuple[Fruit, FruitOutcome, int]] = []

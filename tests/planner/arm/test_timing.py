@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from picksim.planner.arm.timing import joint_move_s, time_parametrize
+from picksim.planner.arm.timing import joint_move_s, path_move_s, time_parametrize
 
 V = np.array([1.0, 0.8, 1.5])
 A = np.array([2.0, 1.0, 3.0])
@@ -126,3 +126,21 @@ def test_sampling_interpolates():
     traj = time_parametrize(np.array([[0.0, 0, 0], [1.0, 0, 0]]), V, A)
     q, _ = traj.at(traj.duration / 2)
     assert q[0] == pytest.approx(0.5, abs=0.02)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_path_move_s_is_the_trapezoid_on_a_straight_path_and_grows_with_detours(seed):
+    """The visit plan's cheap arm-time estimate: on a straight path (however many collinear
+    waypoints) long enough to reach full speed it is the time-optimal trapezoid, up to the
+    spread of the joints' v/a (it speeds up at the slowest-accelerating joint's rate); a detour
+    through a third point never makes it shorter."""
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
+    b = a + 2.0 * (b - a) / np.max(np.abs(b - a))  # 2 rad on the farthest joint: cruises
+    line = a + np.linspace(0.0, 1.0, int(rng.integers(2, 9)))[:, None] * (b - a)
+    exact = joint_move_s(a, b, V, A)
+    spread = float(np.max(V / A) - np.min(V / A))
+    assert exact - 1e-9 <= path_move_s(line, V, A) <= exact + spread + 1e-9
+    via = rng.uniform(-2, 2, 3)
+    assert path_move_s(np.array([a, via, b]), V, A) >= path_move_s(np.array([a, b]), V, A)
+    assert path_move_s(a[None], V, A) == 0.0

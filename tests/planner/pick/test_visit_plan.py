@@ -48,3 +48,44 @@ def test_plan_visits_every_fruit_and_its_shared_stances_hold(setup):
     best = plan_visits(PickPlanner(robot, scene, "de-astar", SEED), fruit, q, hanging, "exact",
                        SEED)  # fmt: skip
     assert best.drive_s <= plan.drive_s + 1e-9
+
+
+def test_a_share_whose_arm_time_exceeds_the_drive_it_saves_is_declined():
+    """Orchard seed 9542: from apple_0_1_0's stance the arm reaches apple_0_0_0 too, but only
+    round the tree (the episode that shared it ran arm paths of 12.6 and 18.9 rad, 4.9 and
+    5.8 s): the plan, which times the arm's planned path from home to each pre-grasp
+    (`arm_seconds`), declines that share, and counts what it declines."""
+    from picksim.planner.pick import visit_plan
+
+    robot = load_robot()
+    scene = generate("orchard", 9542)
+    b = scene.base_start
+    q = robot.configuration(b.x, b.y, b.yaw)
+    fruit = [f for f in scene.fruit if f.ripe]
+    declined = []
+    real = visit_plan._decline_slow_shares
+
+    def spy(planner, have, stances, stays, share, *args):
+        before = share.copy()
+        n = real(planner, have, stances, stays, share, *args)
+        declined.extend((have[i].name, have[j].name) for i, j in zip(*np.nonzero(before & ~share)))
+        return n
+
+    visit_plan._decline_slow_shares = spy
+    try:
+        plan = plan_visits(PickPlanner(robot, scene, "de-astar", 9542), fruit, q,
+                           list(scene.fruit), "exact", 9542)  # fmt: skip
+    finally:
+        visit_plan._decline_slow_shares = real
+    assert plan.declined == len(declined) >= 1
+    assert ("apple_0_1_0", "apple_0_0_0") in declined, declined
+    assert not plan.same_group("apple_0_1_0", "apple_0_0_0")
+    assert sorted(f.name for f in plan.fruit) == sorted(f.name for f in fruit)
+
+
+def test_same_group_is_the_plan_s_grouping():
+    from picksim.planner.pick.visit_plan import VisitPlan
+
+    plan = VisitPlan([], [["a", "b"], ["c"]], {}, 0.0, 0.0, "exact", 0.0)
+    assert plan.same_group("a", "b") and plan.same_group("b", "a")
+    assert not plan.same_group("a", "c") and not plan.same_group(None, "a")
