@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from picksim.planner.pick.base_path import SAME_POSE
 from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
 from picksim.planner.pick.stance import Stance, StanceFailure
@@ -25,8 +24,8 @@ from picksim.sim.episode.approach import (
     line_duration,
 )
 from picksim.sim.episode.bin_drops import RELEASE_WAIT_S, BinDrops
-from picksim.sim.episode.blended_drive import UNFOLD_OVERLAPS, Blend, blend, run_blend
 from picksim.sim.episode.contact_monitor import ContactMonitor
+from picksim.sim.episode.drive_stage import DriveStage
 from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
 from picksim.sim.episode.fruit_outcome import FruitOutcome
@@ -42,7 +41,7 @@ RETRY_STAGES = ("stance", "base", "pregrasp")
 more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
 
 
-class PickEpisode(NearFruitMotions, BinDrops):
+class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
     def __init__(
         self,
         world: World,
@@ -334,46 +333,6 @@ class PickEpisode(NearFruitMotions, BinDrops):
         q = self.exec.q().copy()
         q[self.robot.arm_slice] = self.planner.home
         return q
-
-    def _drive(self, stance: Stance, out: FruitOutcome) -> str:
-        """The base to the stance, the arm's motions blended into the drive where the combined
-        motion checks free (`blended_drive`). From a drop, in turn: no fold at all, the arm
-        driving in its drop pose (over the bin, inside the footprint) and going from there
-        straight to the pre-grasp, with all of that alongside the drive (started later, it
-        made drives slower than the usual fold and unfold do); the fold and the unfold; the
-        fold alone (the unfold after the drive); else the fold before the drive. From home
-        (or once folded): the unfold blended in, else the drive alone."""
-        goal = stance.q_pregrasp[:3]
-        q = self.exec.q()
-        if np.max(np.abs(goal - q[:3])) < SAME_POSE:
-            return ""
-        pregrasp = stance.q_pregrasp[self.robot.arm_slice]
-        if not self._at_home():  # the arm is where the last drop left it (`_try`)
-            from_drop = (
-                (pregrasp, q[self.robot.arm_slice], (1.0,), "way from the drop to the pre-grasp"),
-                (pregrasp, None, UNFOLD_OVERLAPS, "fold, unfold"),
-                (None, None, UNFOLD_OVERLAPS, "fold"),
-            )
-            for unfold, travel, overlaps, what in from_drop:
-                planned = blend(self.motion, q, goal, unfold, travel, overlaps)
-                if planned is not None:
-                    return self._run_blend(planned, out, what)
-            reason = self.motion.move_arm(self.planner.home, out, None, "home")
-            if reason:
-                return reason
-            self.motion.arm_history.clear()
-            q = self.exec.q()
-        planned = blend(self.motion, q, goal, pregrasp)
-        if planned is not None:
-            return self._run_blend(planned, out, "unfold")
-        return self.motion.drive(goal, out)
-
-    def _run_blend(self, planned: Blend, out: FruitOutcome, what: str) -> str:
-        self._event(f"{out.name}: drive of {planned.trajectory.duration:.1f} s with the"
-                    f" arm's {what} blended in")  # fmt: skip
-        reason = run_blend(self.motion, planned, out)
-        self._at_pregrasp = not reason and planned.unfold is not None
-        return reason
 
     def _next_from_here(self, fruit: Fruit) -> bool:
         """Whether the fruit picked next has a stance with the base where it stands (it is

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from picksim.planner.arm.timing import Trajectory
-from picksim.sim.episode import blended_drive, pick_episode
+from picksim.sim.episode import blended_drive, drive_stage, pick_episode
 from picksim.sim.evaluation.episode_job import run_pick
 
 SEED = 904
@@ -30,7 +30,7 @@ def _episode(monkeypatch, refuse: bool):
             rechecks.append(bool(whole.valid(qs).all()))
         return None if refuse else planned
 
-    monkeypatch.setattr(pick_episode, "blend", blend)
+    monkeypatch.setattr(drive_stage, "blend", blend)
     monkeypatch.setattr(
         pick_episode.PickEpisode, "_event", lambda self, text, level="INFO": events.append(text)
     )
