@@ -103,30 +103,39 @@ class StanceSearch:
         oracle judges its candidates with them too)."""
         return self._stance_tests(fruit, q, hanging)
 
-    def way_back_clear(self, line: np.ndarray, fruit: Fruit, hanging: list[Fruit]) -> bool:
+    def way_back_clear(self, line: np.ndarray, fruit: Fruit, hanging: list[Fruit],
+                       payload=None) -> bool:  # fmt: skip
         """Whether the approach `line` (K, nq: pre-grasp to contact), run back with the fruit
         in the cup (the pull, then the retreat), keeps the fruit RETREAT_CLEARANCE_M from
         everything, or, for a fruit that hangs closer than that (an orange 1 mm over its shelf
         board), never brings it closer than it hangs; and ends (at the pre-grasp distance)
         RETREAT_END_CLEARANCE_M clear: the held fruit sags in the cup by a few mm, and one
         drawn back level over its board drags on it. Checked at the line's samples and their
-        midpoints, the fruit where `held_payload` puts it, against the world without margins."""
+        midpoints, the fruit where `payload` (a `Payload`; default `held_payload`, where the
+        cup will take it) puts it, against the world without margins."""
         from picksim.planner.pick.pick_planner import OBSTACLE_MARGIN_M  # builds on this
 
         line = np.asarray(line, dtype=float)
         qs = np.vstack([line, 0.5 * (line[:-1] + line[1:])]) if len(line) > 1 else line
-        tool = self.robot.frame_id("tool")
-        center = np.asarray(self.held_payload(fruit).center)
-        data = self.robot.model.createData()
-        points = np.empty((len(qs), 3))
-        for k, q in enumerate(qs):
-            pin.framesForwardKinematics(self.robot.model, data, q)
-            points[k] = data.oMf[tool].act(center)
+        held = self.held_payload(fruit) if payload is None else payload
+        points = self.held_centers(qs, held)
         world = self.world_environment(hanging, fruit)  # grown by OBSTACLE_MARGIN_M
-        gap = points_clearance(points, world) + OBSTACLE_MARGIN_M - fruit.radius
+        gap = points_clearance(points, world) + OBSTACLE_MARGIN_M - held.radius
         hangs = float(gap[len(line) - 1])  # the contact: where the fruit is on its stem
         lifted = float(gap[0]) >= RETREAT_END_CLEARANCE_M  # at the pre-grasp distance
         return lifted and bool(np.all(gap >= min(hangs, RETREAT_CLEARANCE_M) - 1e-4))
+
+    def held_centers(self, qs: np.ndarray, payload) -> np.ndarray:
+        """(K, 3) world centres of the fruit held as `payload` (a `Payload`) at the robot
+        configurations qs (K, nq)."""
+        tool = self.robot.frame_id("tool")
+        center = np.asarray(payload.center, dtype=float)
+        data = self.robot.model.createData()
+        points = np.empty((len(qs), 3))
+        for k, q in enumerate(np.atleast_2d(qs)):
+            pin.framesForwardKinematics(self.robot.model, data, q)
+            points[k] = data.oMf[tool].act(center)
+        return points
 
     def _find(self, fruit: Fruit, q: np.ndarray, tests: StanceTests, rng: np.random.Generator,
               drive_check=None, max_candidates: int = 40) -> Stance | StanceFailure:  # fmt: skip

@@ -83,6 +83,13 @@ class _Arc:
         return (1 - w) * self.path[k] + w * self.path[k + 1]
 
 
+def path_samples(path: np.ndarray, start: float, end: float, n: int) -> np.ndarray:
+    """(n, nq) configurations of `path` from fraction `start` to `end` of its length, as
+    `follow_path` runs it (the fraction of the max-norm length)."""
+    arc = _Arc(path)
+    return np.array([arc.at(s) for s in np.linspace(start, end, n)])
+
+
 def follow_path(
     ex: Executor,
     path: np.ndarray,

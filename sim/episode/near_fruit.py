@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from picksim.planner.collision.environment import points_clearance
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick.pick_planner import Payload
 from picksim.planner.pick.stance import CONTACT_DEPTH_M, STANDOFF_M, Stance
@@ -20,10 +21,18 @@ from picksim.sim.episode.approach import (
     TRACK_TOLERANCE_M,
     contact_miss,
     line_duration,
+    path_samples,
 )
 from picksim.sim.episode.fruit_outcome import FruitOutcome
 
 PULL_DISTANCE_M = 0.12
+RETREAT_SAMPLES = 16
+"""Configurations of the retreat checked with the held fruit (and their midpoints)."""
+ESCAPE_TILTS_DEG = (30.0, 60.0, 90.0)
+"""Tilts from the pull line of the escape lines tried when the pull line is not clear."""
+ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
+"""Lengths of an escape line tried, as parts of the way back: a shorter one that ends with the
+held fruit clear (`way_back_clear`) is enough for the drop's motion to start there."""
 
 
 class NearFruitMotions:
@@ -133,12 +142,75 @@ class NearFruitMotions:
             return ""
         self._retreated = True
         back = (end - progress) * length_m
-        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm along the pull line")
+        way = self._way_back(fruit, line, progress, end, back, payload)
+        if way is None:
+            return "retreat: no way back keeps the fruit in the cup clear of the tree"
+        path, start, stop, along = way
+        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm {along}")
         res = self.motion.follow_line(
-            line, line_duration(back, RETREAT_SPEED_MPS), out, start=progress, end=end
+            path, line_duration(back, RETREAT_SPEED_MPS), out, start=start, end=stop
         )
         if res.stopped_by:
             self.motion.back_out(res.executed, f"retreat: {res.stopped_by}", out)
             return f"retreat: stopped, {res.stopped_by}"
         self.motion.arm_history.append(res.executed)
         return ""
+
+    def _way_back(
+        self,
+        fruit: Fruit,
+        line: np.ndarray,
+        progress: float,
+        end: float,
+        back_m: float,
+        payload: Payload,
+    ) -> tuple[np.ndarray, float, float, str] | None:
+        """The path the cup backs out along with the fruit in it (path, fractions from and
+        to, a description): the rest of the checked pull line where it keeps the held fruit
+        clear (`way_back_clear`, the fruit where the suction weld holds it: a swaying fruit is
+        taken off its nominal place, and the line the stance search checked can then pass a
+        leaf, orchard seed 10202 at sway 0.02: apple_1_1_1 touched leaf_1_1_occ1), else a
+        checked straight line (as long, else shorter: ESCAPE_LENGTHS), tilted from the pull
+        line towards where the held fruit's clearance grows, or straight up; None where no
+        line keeps it clear."""
+        hanging = self.others()
+        rest = path_samples(line, progress, end, RETREAT_SAMPLES)
+        if self.planner.way_back_clear(rest[::-1], fruit, hanging, payload):
+            return line, progress, end, "along the pull line"
+        q = self.exec.q()
+        tcp = self.data.site_xpos[self.world.tcp_site].copy()
+        ends = self.motion.tcp_points(line[[0, -1]])
+        axis = (ends[0] - ends[1]) / max(float(np.linalg.norm(ends[0] - ends[1])), 1e-9)
+        for k, direction in enumerate(self._escape_directions(fruit, axis, q, payload)):
+            for part in ESCAPE_LENGTHS:  # the whole way back, else as far as clears the fruit
+                end_tcp = tcp + direction * back_m * part
+                alt, _ = self.planner.checked_line(q, end_tcp, axis, hanging, fruit)
+                if alt is None or not self.planner.way_back_clear(
+                    alt[::-1], fruit, hanging, payload
+                ):
+                    continue
+                self._event(f"{fruit.name}: the pull line would bring the held fruit too close"
+                            f" to the tree; escape line {k + 1} at {part:.2f}")  # fmt: skip
+                return alt, 0.0, 1.0, "along an escape line"
+        return None
+
+    def _escape_directions(
+        self, fruit: Fruit, axis: np.ndarray, q: np.ndarray, payload: Payload
+    ) -> list[np.ndarray]:
+        """Unit directions for the cup to back out along from q: the pull line (-axis) tilted
+        by ESCAPE_TILTS_DEG towards the gradient of the held fruit's clearance (finite
+        differences over the planning world), then straight up."""
+        world = self.planner.world_environment(self.others(), fruit)
+        center = self.planner.held_centers(q[None], payload)[0]
+        h = 0.005
+        probes = np.vstack([center + h * np.eye(3), center - h * np.eye(3)])
+        gap = points_clearance(probes, world)
+        grad = (gap[:3] - gap[3:]) / (2 * h)
+        side = grad - np.dot(grad, axis) * axis
+        out = []
+        if np.linalg.norm(side) > 1e-9 and np.all(np.isfinite(side)):
+            side /= np.linalg.norm(side)
+            for tilt in np.radians(ESCAPE_TILTS_DEG):
+                out.append(-axis * np.cos(tilt) + side * np.sin(tilt))
+        out.append(np.array([0.0, 0.0, 1.0]))
+        return out

@@ -3,7 +3,8 @@
 - the arm near the fruit is commanded along the very joint path that was checked;
 - a line through an obstacle is refused before the arm moves;
 - an unexpected MuJoCo contact stops the motion at once and the arm backs out the way it came;
-- a start the planner finds in collision is escaped by retracing, not given up on.
+- a start the planner finds in collision is escaped by retracing, not given up on;
+- the retreat with the fruit in the cup is checked with the fruit where the cup holds it.
 """
 
 import dataclasses
@@ -12,12 +13,13 @@ import mujoco
 import numpy as np
 import pytest
 
+from picksim.planner.collision.environment import environment_from_primitives, points_clearance
 from picksim.planner.pick.pick_planner import Payload, PickPlanner
 from picksim.robots.arm_description import UR_REACH_Q
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
 from picksim.scenes.model import Primitive
-from picksim.sim.episode.approach import SETTLE_S, follow_path
+from picksim.sim.episode.approach import SETTLE_S, follow_path, path_samples
 from picksim.sim.episode.executor import SETTLED_RAD
 from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
 from picksim.sim.world import build_world
@@ -201,3 +203,41 @@ def test_what_a_held_fruit_rested_on_counts_once_it_is_drawn_clear(robot):
     mujoco.mj_forward(model, data)
     monitor.update(data)
     assert monitor.last_hit is not None and monitor.last_hit[1] == "board"
+
+
+def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_line(robot):
+    """The pull line is checked before the cup takes the fruit, for the fruit where it hangs;
+    a swaying fruit is taken off that place, and the rest of the line, run with the fruit in
+    the cup, can pass a leaf (orchard seed 10202 at sway 0.02: apple_1_1_1 touched
+    leaf_1_1_occ1 in the retreat). The retreat is checked with the fruit where the cup holds
+    it: a line that drags it into something is not run; the line that is run keeps it clear."""
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    q = episode.exec.q()
+    fruit = SCENE.fruit[0]
+    nominal = episode.planner.held_payload(fruit)
+    tcp = _tcp(robot, q)
+    on_axis = episode.planner.held_centers(q[None], nominal)[0]
+    axis = (on_axis - tcp) / np.linalg.norm(on_axis - tcp)
+    back = 0.09
+    line, why = episode.planner.checked_line(q, tcp - axis * back, axis, episode.others(), fruit)
+    assert line is not None, why
+    payload = Payload((0.015, 0.0, nominal.center[2]), nominal.radius)  # taken 15 mm off-centre
+    way = episode._way_back(fruit, line, 0.0, 1.0, back, payload)
+    assert way is not None and way[0] is line  # nothing near: the pull line itself
+    center = episode.planner.held_centers(q[None], payload)[0]
+    side = (center - on_axis) / np.linalg.norm(center - on_axis)
+    half = 0.02  # beside the held fruit's way back, 5 mm into it, clear of the arm's
+    box = _box_at(center - axis * 0.06 + side * (fruit.radius + half - 0.005), half, "leaf")
+    ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, box))
+    episode.planner = PickPlanner(robot, ghost, "de-astar", 0)
+    planner = episode.planner
+    assert planner.checked_line(q, tcp - axis * back, axis, episode.others(), fruit)[0] is not None
+    assert not planner.way_back_clear(line[::-1], fruit, episode.others(), payload)
+    way = episode._way_back(fruit, line, 0.0, 1.0, back, payload)
+    assert way is not None and way[0] is not line  # an escape line, clear with the fruit in it
+    path, start, end, _ = way
+    run = path_samples(path, start, end, 40)
+    assert planner.way_back_clear(run[::-1], fruit, episode.others(), payload)
+    gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
+    assert np.all(gap - fruit.radius > 0.0)  # never touches the box
