@@ -28,6 +28,14 @@ from picksim.sim.episode.fruit_outcome import FruitOutcome
 PULL_DISTANCE_M = 0.12
 RETREAT_SAMPLES = 16
 """Configurations of the retreat checked with the held fruit (and their midpoints)."""
+APPROACH_CHASES = 2
+"""A swaying fruit the cup missed at the end of its approach line is closed in on again, along
+a new checked line to where it is then, at most this many times..."""
+CHASE_WAIT_S = 2.0
+"""...and where no such line passes (the fruit swung out of reach, or behind a leaf), the cup
+holds still and tries again every CHASE_POLL_S, for at most this long in all (a sway period is
+1.7-3.3 s: `sway.FREQUENCY_RANGE_HZ`)."""
+CHASE_POLL_S = 0.1
 ESCAPE_TILTS_DEG = (30.0, 60.0, 90.0)
 """Tilts from the pull line of the escape lines tried when the pull line is not clear."""
 ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
@@ -59,24 +67,9 @@ class NearFruitMotions:
             self.recorder.planned_path(
                 float(self.data.time), "approach", self.motion.tcp_points(line)
             )
-        speed = APPROACH_SPEED_MPS
-
-        def retarget(q_cmd: np.ndarray):
-            nonlocal aim
-            now = self.data.xpos[fruit_body] - axis * offset
-            drift = float(np.linalg.norm(now - aim))
-            if drift <= TRACK_TOLERANCE_M:
-                return None
-            new, why = self.planner.checked_line(q_cmd, now, axis, self.others(), fruit)
-            if new is None:
-                return f"re-aimed approach line: {why}"
-            aim = now
-            self._event(f"{fruit.name}: target moved {drift * 100:.1f} cm, re-aim")
-            return new
-
         ends = self.motion.tcp_points(line[[0, -1]])
         distance = float(np.linalg.norm(ends[1] - ends[0]))
-        follow = retarget if self.sway.active else None
+        follow = self._follower(fruit, axis, offset, aim) if self.sway.active else None
         fast = max(distance - APPROACH_SLOW_M, 0.0)
         res = None
         if fast > 0.0:  # most of the way fast, to APPROACH_SLOW_M short (a swaying fruit is
@@ -88,23 +81,91 @@ class NearFruitMotions:
         if res is None or res.completed:
             start = res.progress if res is not None else 0.0
             slow = self.motion.follow_line(
-                line, line_duration(distance - fast, speed), out, start=start, retarget=follow
-            )
+                line, line_duration(distance - fast, APPROACH_SPEED_MPS), out, start=start,
+                retarget=follow,
+            )  # fmt: skip
             if res is not None:
                 slow.executed = np.vstack([res.executed, slow.executed])
             res = slow
+        reason = self._approach_ended(res, out)
+        if reason:
+            return reason
+        miss = contact_miss(self.exec, fruit_body, axis, offset)
+        chases, waited = 0, 0.0
+        while miss > CONTACT_TOLERANCE_M and self.sway.active and chases < APPROACH_CHASES:
+            q = self.exec.q()
+            aim = self.data.xpos[fruit_body] - axis * offset
+            line, why = self.planner.checked_line(q, aim, axis, self.others(), fruit)
+            if line is None:  # out of reach or blocked now: it swings back within a period
+                if waited >= CHASE_WAIT_S:
+                    return (f"cup missed the fruit by {miss * 100:.1f} cm; no line to close"
+                            f" in again within {waited:.1f} s ({why})")  # fmt: skip
+                hold = np.vstack([q, q])
+                res = self.motion.follow_line(hold, CHASE_POLL_S, out, settle_s=0.0)
+                waited += CHASE_POLL_S
+                reason = self._approach_ended(res, out, more=True)
+                if reason:
+                    return reason
+                miss = contact_miss(self.exec, fruit_body, axis, offset)
+                continue
+            chases += 1
+            self._event(f"{fruit.name}: cup missed by {miss * 100:.1f} cm, closing in again")
+            res = self.motion.follow_line(
+                line, line_duration(miss, APPROACH_SPEED_MPS), out,
+                retarget=self._follower(fruit, axis, offset, aim),
+            )  # fmt: skip
+            reason = self._approach_ended(res, out, more=True)
+            if reason:
+                return reason
+            miss = contact_miss(self.exec, fruit_body, axis, offset)
+        if miss > CONTACT_TOLERANCE_M:
+            again = f" (closed in again {chases} times)" if chases else ""
+            return f"cup missed the fruit by {miss * 100:.1f} cm{again}"
+        return ""
+
+    def _approach_ended(self, res, out: FruitOutcome, more: bool = False) -> str:
+        """Book an approach motion's end: its re-aims, its samples (`more`: a hold or a
+        closing-in after the first line, joined to it: the approach stays one motion, the
+        way the pull line may come back), and a contact (backed out of) or another stop as
+        the reason the approach ends there ("" when it completed)."""
         self.replans += res.replans
-        out.replans = res.replans
+        out.replans += res.replans
         if res.stopped_by.startswith("contact"):
             self.motion.back_out(res.executed, f"approach: {res.stopped_by}", out)
             return f"approach: stopped, {res.stopped_by}"
-        self.motion.arm_history.append(res.executed)
+        history = self.motion.arm_history
+        if more and history:
+            history[-1] = np.vstack([history[-1], res.executed])
+        else:
+            history.append(res.executed)
         if res.stopped_by:
             return f"approach: {res.stopped_by}"
-        miss = contact_miss(self.exec, fruit_body, axis, offset)
-        if miss > CONTACT_TOLERANCE_M:
-            return f"cup missed the fruit by {miss * 100:.1f} cm"
         return ""
+
+    def _follower(self, fruit: Fruit, axis: np.ndarray, offset: float, aim: np.ndarray):
+        """The re-aiming of an approach to a swaying fruit (`follow_path`'s retarget): when
+        the fruit's contact point has drifted more than TRACK_TOLERANCE_M from where the line
+        ends, a checked line from the commanded pose to where it is now. Where that line does
+        not pass, the line being followed is kept (it was checked; the cup closes in again
+        at its end, APPROACH_CHASES)."""
+        fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
+        aimed = [np.asarray(aim, dtype=float)]
+
+        def retarget(q_cmd: np.ndarray):
+            now = self.data.xpos[fruit_body] - axis * offset
+            drift = float(np.linalg.norm(now - aimed[0]))
+            if drift <= TRACK_TOLERANCE_M:
+                return None
+            aimed[0] = now  # where a new line was tried (not tried again until it drifts)
+            new, why = self.planner.checked_line(q_cmd, now, axis, self.others(), fruit)
+            if new is None:
+                self._event(f"{fruit.name}: target moved {drift * 100:.1f} cm; the re-aimed"
+                            f" line does not pass ({why}), the line is kept")  # fmt: skip
+                return None
+            self._event(f"{fruit.name}: target moved {drift * 100:.1f} cm, re-aim")
+            return new
+
+        return retarget
 
     def _pull_line(self, fruit: Fruit, stance: Stance) -> np.ndarray:
         """The checked line the cup backs out along (pull, then retreat): straight back along
