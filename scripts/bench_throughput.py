@@ -3,11 +3,13 @@ orchard seeds, with the raw physics time measured in the same run.
 
 Per order: episodes, picked/reachable, episodes with robot contacts, simulated episode time
 (mean and worst), cycle time per picked fruit with base and arm only (mean and worst
-episode), picks per hour (mean and worst), base drives per picked fruit, wall time over the
-raw `mj_step` time of the same simulated duration (mean and worst; recording on with
---record). Then, per order against nearest-first on the same seeds: the cut in episode time
-(mean, worst seed) and on how many seeds it is shorter. The issue's targets are printed beside
-the figures they judge, then the reasons of every fruit not picked.
+episode), picks per hour (mean and worst), base drives per picked fruit, the episode's seconds
+of arm motion and of the rest (drives, waits), wall time over the raw `mj_step` time of the
+same simulated duration (mean and worst; recording on with --record). Then, per order against
+nearest-first on the same seeds: the cut in episode time (mean, worst seed), on how many seeds
+it is shorter, and the cut it would make if nothing but its arm's motions took time (the
+ceiling of what driving less can give). The issue's targets are printed beside the figures
+they judge, then the reasons of every fruit not picked.
 
 The raw `mj_step` time: the seed's world, the robot holding its start pose, 2000 steps timed,
 per step, times the episode's simulated steps (the issue's measure). An episode's own steps
@@ -77,6 +79,11 @@ def episode(job: tuple[int, str, int | None, bool]) -> dict:
     return {"seed": seed, "order": order, "m": m, "wall": wall, "raw": raw, "steps": stepped[0]}
 
 
+def _arm_s(m: dict) -> float:
+    """The episode's seconds of arm motion (every fruit's `arm_time_s`)."""
+    return float(sum(f["arm_time_s"] for f in m["fruit"]))
+
+
 def _mean_worst(values: list[float], worst=max) -> str:
     values = [v for v in values if v is not None]
     return f"{np.mean(values):.2f} ({worst(values):.2f})" if values else "-"
@@ -110,8 +117,8 @@ def main() -> None:
     head = [
         "order", "episodes", "picked/reachable", "contact episodes", "episode s",
         "cycle s with base (target <= 7.0)", "cycle s arm only (target <= 5.0)",
-        "picks/h (target >= 500)", "drives per pick", "wall / raw mj_step (target <= 2)",
-        "wall / the episode's mj_step",
+        "picks/h (target >= 500)", "drives per pick", "arm s / rest s per episode",
+        "wall / raw mj_step (target <= 2)", "wall / the episode's mj_step",
     ]  # fmt: skip
     print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
     for o in args.orders:
@@ -128,21 +135,29 @@ def main() -> None:
             _mean_worst([c["arm_only"] for c in cyc]),
             _mean_worst([m["picks_per_hour"] for m in ms], min),
             f"{sum(m['base_drives'] for m in ms) / max(picked, 1):.2f}",
+            f"{np.mean([_arm_s(m) for m in ms]):.1f} / "
+            f"{np.mean([m['sim_time_s'] - _arm_s(m) for m in ms]):.1f}",
             _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["raw"] for s in range(a, b)]),
             _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["steps"] for s in range(a, b)]),
         ]
         print("| " + " | ".join(cells) + " |")
     if "nearest" in args.orders:
         print("\nepisode time against nearest-first, same seeds (target: >= 25% shorter)\n")
-        print("| order | mean cut | worst seed's cut | seeds shorter / longer |\n|---|---|---|---|")
+        print("| order | mean cut | worst seed's cut | seeds shorter / longer | the cut if it "
+              "spent 0 s but its arm's: mean (worst seed) |\n|---|---|---|---|---|")  # fmt: skip
         for o in args.orders:
             if o == "nearest":
                 continue
-            cut = [1 - by[(s, o)]["m"]["sim_time_s"] / by[(s, "nearest")]["m"]["sim_time_s"]
-                   for s in range(a, b)]  # fmt: skip
+            near = [by[(s, "nearest")]["m"]["sim_time_s"] for s in range(a, b)]
+            cut = [1 - by[(s, o)]["m"]["sim_time_s"] / t for s, t in zip(range(a, b), near)]
+            bound = [1 - _arm_s(by[(s, o)]["m"]) / t for s, t in zip(range(a, b), near)]
             shorter = sum(c > 0 for c in cut)
             longer = sum(c < 0 for c in cut)
-            print(f"| {o} | {np.mean(cut):.1%} | {min(cut):.1%} | {shorter} / {longer} |")
+            print(f"| {o} | {np.mean(cut):.1%} | {min(cut):.1%} | {shorter} / {longer} | "
+                  f"{np.mean(bound):.1%} ({min(bound):.1%}) |")  # fmt: skip
+        print("\n(an order changes the drives, the waits and, through the stances, the arm's "
+              "time; the last column is what no order reaches: every drive and wait gone, the "
+              "arm's time as this order's)")  # fmt: skip
     print("\nfruit not picked, by reason (every order):\n")
     for o in args.orders:
         reasons = Counter(

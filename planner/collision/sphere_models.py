@@ -67,3 +67,31 @@ def edge_interior_ok(a, b, resolution, robots, scratch, q):
                 return False
         step //= 2
     return True
+
+
+@nb.njit(cache=True)
+def valid_rows(qs, floats, ints, foffs, ioffs, out):
+    """out[n] = row n of qs (N, dof) is valid in every model."""
+    robots, scratch = models(floats, ints, foffs, ioffs)
+    for n in range(len(qs)):
+        out[n] = valid_all(qs[n : n + 1], robots, scratch)
+
+
+@nb.njit(cache=True)
+def edges_all(a, b, resolution, floats, ints, foffs, ioffs, out):
+    """out[e] = every sample of a[e] -> b[e] (`resolution` apart in max-norm, endpoints
+    included) is valid in every model: the verdict of `AllOf.edges_valid` over the models'
+    `SphereChecker`s, in one call (the endpoints first, then the interior coarse to fine)."""
+    robots, scratch = models(floats, ints, foffs, ioffs)
+    q = np.empty((1, a.shape[1]))
+    for e in range(len(a)):
+        out[e] = False
+        for d in range(a.shape[1]):
+            q[0, d] = a[e, d]
+        if not valid_all(q, robots, scratch):
+            continue
+        for d in range(a.shape[1]):
+            q[0, d] = b[e, d]
+        if not valid_all(q, robots, scratch):
+            continue
+        out[e] = edge_interior_ok(a[e], b[e], resolution, robots, scratch, q)
