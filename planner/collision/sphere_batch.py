@@ -117,6 +117,15 @@ def _distance(qs, n, robot, scratch, best):
         if not (lower[k] <= qs[n, k] <= upper[k]):  # False for NaN as well
             return -np.inf
     joint_poses(qs[n], *chain, rot, pos)
+    return posed_distance(robot, scratch, best)
+
+
+@nb.njit(cache=True, inline="always")
+def posed_distance(robot, scratch, best):
+    """`_distance` once the joints are posed (scratch's rot, pos hold this configuration's
+    joint frames): the spheres placed, then the distance, capped at `best` (0: only its sign)."""
+    _, _, _, pjoint, plocal, groups, env, margin, fixed = robot
+    rot, pos, world = scratch
     place_points(rot, pos, pjoint, plocal, world)
     if best <= 0.0:  # a yes/no question: squared distances, no square roots
         return -1.0 if fixed < 0.0 or any_collision(world, groups, env, margin) else 0.0

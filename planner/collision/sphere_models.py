@@ -10,25 +10,55 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from picksim.planner.collision.sphere_batch import _distance, _scratch, _unpack
+from picksim.planner.collision.sphere_batch import _distance, _scratch, _unpack, posed_distance
+
+
+@nb.njit(cache=True)
+def _same(a, b):
+    return a.shape == b.shape and np.all(a == b)
+
+
+@nb.njit(cache=True)
+def _same_chain(r0, r1):
+    """Whether two unpacked models have the same joint limits and kinematic chain (then the
+    joint frames of one configuration posed for the first serve the second)."""
+    c0, c1 = r0[2], r1[2]
+    return (
+        _same(r0[0], r1[0]) and _same(r0[1], r1[1]) and _same(c0[0], c1[0])
+        and _same(c0[1], c1[1]) and _same(c0[2], c1[2]) and _same(c0[3], c1[3])
+        and _same(c0[4], c1[4]) and _same(c0[5], c1[5]) and _same(c0[6], c1[6])
+    )  # fmt: skip
 
 
 @nb.njit(cache=True)
 def models(floats, ints, foffs, ioffs):
-    """The unpacked models and a scratch buffer for each."""
+    """The unpacked models and the scratch the checks below take: a buffer for each model
+    and which models share the first one's chain (they share its joint-frame buffers too:
+    one configuration's joints are posed once, `valid_all`)."""
     robots = [_unpack(floats[foffs[0] : foffs[1]], ints[ioffs[0] : ioffs[1]])]
-    scratch = [_scratch(robots[0])]
+    buffers = [_scratch(robots[0])]
     for m in range(1, len(foffs) - 1):
         robots.append(_unpack(floats[foffs[m] : foffs[m + 1]], ints[ioffs[m] : ioffs[m + 1]]))
-        scratch.append(_scratch(robots[m]))
-    return robots, scratch
+        buffers.append(_scratch(robots[m]))
+    shared = np.zeros(len(robots), np.bool_)
+    for m in range(1, len(robots)):
+        shared[m] = _same_chain(robots[0], robots[m])
+        if shared[m]:
+            buffers[m] = (buffers[0][0], buffers[0][1], buffers[m][2])
+    return robots, (buffers, shared)
 
 
 @nb.njit(cache=True)
 def valid_all(q, robots, scratch):
-    """q (1, dof) valid in every model."""
+    """q (1, dof) valid in every model. The first model poses the joints (or rejects q); a
+    model that shares its chain takes those frames as they are."""
+    buffers, shared = scratch
     for m in range(len(robots)):
-        if _distance(q, 0, robots[m], scratch[m], 0.0) < 0.0:
+        if shared[m]:
+            d = posed_distance(robots[m], buffers[m], 0.0)
+        else:
+            d = _distance(q, 0, robots[m], buffers[m], 0.0)
+        if d < 0.0:
             return False
     return True
 

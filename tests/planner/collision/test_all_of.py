@@ -1,13 +1,15 @@
 """`AllOf`: valid where every checker says valid. Over `SphereChecker`s it answers in one
-compiled call (`sphere_models.valid_rows`, `edges_all`); its verdicts must be those of the
-checkers asked in turn, for configurations and edges, bad rows included, nested or not, and
-with a checker that is not compiled (then it asks them in turn)."""
+compiled call (`sphere_models.valid_rows`, `edges_all`; the joints posed once for models of one
+robot); its verdicts must be those of the checkers asked in turn, for configurations and
+edges, bad rows included, nested or not, and with a checker that is not compiled (then it
+asks them in turn)."""
 
 import numpy as np
 import pytest
 
 from picksim.planner.collision.coal_reference import CoalChecker
 from picksim.planner.collision.sphere_checker import SphereChecker
+from picksim.planner.collision.sphere_models import models
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf
 from picksim.scenes.model import Primitive
 from tests.planner.collision.test_sphere_checker import arm_files  # noqa: F401 (fixture)
@@ -37,7 +39,8 @@ def test_verdicts_are_those_of_the_checkers_in_turn(checkers):
     qs = _rows(rng, 4000)
     ends = qs + rng.normal(0.0, 0.3, qs.shape)
     for all_of in (AllOf(a, b, c), AllOf(a, AllOf(b, c))):
-        assert all_of._compiled() is not None
+        _, (_, shared) = models(*all_of._compiled())
+        assert shared.tolist() == [False, True, True]  # one robot: its joints posed once
         want = a.valid(qs) & b.valid(qs) & c.valid(qs)
         assert 0.2 < want.mean() < 0.9  # both verdicts common
         assert np.array_equal(all_of.valid(qs), want)
