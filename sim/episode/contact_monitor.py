@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import mujoco
+import numba as nb
 import numpy as np
 
 from picksim.sim.world import World
@@ -34,6 +35,26 @@ class ContactTally:
         self.steps_in_contact += other.steps_in_contact
         self.max_penetration_m = max(self.max_penetration_m, other.max_penetration_m)
         self.touched |= other.touched
+
+
+@nb.njit(cache=True)
+def robot_hits(g1, g2, dist, robot, carried, ignored, rest, held, out):
+    """out[k] = contact k (geoms g1[k], g2[k] at distance dist[k]) is one of the robot's; how
+    many are. The robot (and the fruit it holds) against the world, unless allowed, and the
+    robot against itself: MuJoCo only generates the self pairs that are not excluded
+    (parent/child, the SRDF's disabled pairs), so any that touch are a real self-collision
+    (e.g. the upper arm on the pedestal); the held fruit against the cup is no contact of
+    either kind, nor, until `leave_rest`, against what it rested on. Compiled: it runs every
+    physics step (a dozen numpy calls on a few contacts cost ~45 us a step)."""
+    n = 0
+    for k in range(len(dist)):
+        a, b = g1[k], g2[k]
+        other = b if carried[a] else a
+        rested = (a == held or b == held) and rest[other]
+        world = carried[a] != carried[b] and not ignored[other] and not rested
+        out[k] = dist[k] <= 0 and (world or (robot[a] and robot[b]))
+        n += out[k]
+    return n
 
 
 class ContactMonitor:
@@ -105,23 +126,17 @@ class ContactMonitor:
         return done
 
     def update(self, data: mujoco.MjData) -> None:
-        """Tally this step's robot contacts (vectorised: this runs every physics step)."""
+        """Tally this step's robot contacts (`robot_hits`: this runs every physics step)."""
         self.last_hit = None
         if data.ncon == 0:
             return
         con = data.contact
         g1, g2, dist = con.geom1, con.geom2, con.dist
-        r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
-        c1, c2 = self._carried[g1], self._carried[g2]
-        other = np.where(c1, g2, g1)
-        # robot (and the fruit it holds) vs world, unless allowed, and robot vs itself: MuJoCo
-        # only generates the self pairs that are not excluded (parent/child, the SRDF's
-        # disabled pairs), so any that touch are a real self-collision (e.g. the upper arm on
-        # the pedestal); the held fruit against the cup is no contact of either kind
-        rested = ((g1 == self._held) | (g2 == self._held)) & self._rest[other]
-        hit = (dist <= 0) & (((c1 != c2) & ~self._ignored[other] & ~rested) | (r1 & r2))
-        if not hit.any():
+        hit = np.empty(len(dist), dtype=bool)
+        flags = (self._robot_geom, self._carried, self._ignored, self._rest)
+        if robot_hits(g1, g2, dist, *flags, self._held, hit) == 0:
             return
+        other = np.where(self._carried[g1], g2, g1)
         self.attempt.steps_in_contact += 1
         self.attempt.max_penetration_m = max(
             self.attempt.max_penetration_m, float(-dist[hit].min())
