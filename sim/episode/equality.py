@@ -10,23 +10,41 @@ state just before activation, so switching it on moves nothing.
 from __future__ import annotations
 
 import mujoco
+import numba as nb
 import numpy as np
 
 
-def weld_rows(model: mujoco.MjModel, data: mujoco.MjData, eq_id: int) -> np.ndarray:
-    """Indices of the constraint rows of equality `eq_id` in the current `efc_*` arrays."""
-    nefc = data.nefc
-    kinds = data.efc_type[:nefc]
-    ids = data.efc_id[:nefc]
-    return np.flatnonzero((kinds == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (ids == eq_id))
+@nb.njit(cache=True)
+def _first_rows(kinds, ids, nefc, kind, eq_id, out):
+    """Fill `out` with the first len(out) rows r < nefc where kinds[r] == kind and
+    ids[r] == eq_id; how many were found."""
+    found = 0
+    for r in range(nefc):
+        if kinds[r] == kind and ids[r] == eq_id:
+            out[found] = r
+            found += 1
+            if found == len(out):
+                break
+    return found
+
+
+def weld_rows(
+    model: mujoco.MjModel, data: mujoco.MjData, eq_id: int, at_most: int = 6
+) -> np.ndarray:
+    """Indices of the (first `at_most`) constraint rows of equality `eq_id` in the current
+    `efc_*` arrays (compiled: the stem monitor asks every physics step of a pull)."""
+    out = np.empty(at_most, dtype=np.int64)
+    kind = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+    found = _first_rows(data.efc_type, data.efc_id, data.nefc, kind, eq_id, out)
+    return out[:found]
 
 
 def weld_force(model: mujoco.MjModel, data: mujoco.MjData, eq_id: int) -> float:
     """Magnitude (N) of the translational force the weld transmits now; 0 when inactive."""
-    rows = weld_rows(model, data, eq_id)
+    rows = weld_rows(model, data, eq_id, 3)
     if len(rows) < 3:
         return 0.0
-    return float(np.linalg.norm(data.efc_force[rows[:3]]))
+    return float(np.linalg.norm(data.efc_force[rows]))
 
 
 def activate_weld_here(model: mujoco.MjModel, data: mujoco.MjData, eq_id: int) -> None:
