@@ -206,10 +206,10 @@ class NearFruitMotions:
         way = self._way_back(fruit, line, progress, end, back, payload)
         if way is None:
             return "retreat: no way back keeps the fruit in the cup clear of the tree"
-        path, start, stop, along = way
-        self._event(f"{fruit.name}: retreat {back * 100:.1f} cm {along}")
+        path, start, stop, along, length = way
+        self._event(f"{fruit.name}: retreat {length * 100:.1f} cm {along}")
         res = self.motion.follow_line(
-            path, line_duration(back, RETREAT_SPEED_MPS), out, start=start, end=stop
+            path, line_duration(length, RETREAT_SPEED_MPS), out, start=start, end=stop
         )
         if res.stopped_by:
             self.motion.back_out(res.executed, f"retreat: {res.stopped_by}", out)
@@ -225,19 +225,19 @@ class NearFruitMotions:
         end: float,
         back_m: float,
         payload: Payload,
-    ) -> tuple[np.ndarray, float, float, str] | None:
+    ) -> tuple[np.ndarray, float, float, str, float] | None:
         """The path the cup backs out along with the fruit in it (path, fractions from and
-        to, a description): the rest of the checked pull line where it keeps the held fruit
-        clear (`way_back_clear`, the fruit where the suction weld holds it: a swaying fruit is
-        taken off its nominal place, and the line the stance search checked can then pass a
-        leaf, orchard seed 10202 at sway 0.02: apple_1_1_1 touched leaf_1_1_occ1), else a
-        checked straight line (as long, else shorter: ESCAPE_LENGTHS), tilted from the pull
-        line towards where the held fruit's clearance grows, or straight up; None where no
-        line keeps it clear."""
+        to, a description, its length in m): the rest of the checked pull line where it keeps
+        the held fruit clear (`way_back_clear`, the fruit where the suction weld holds it: a
+        swaying fruit is taken off its nominal place, and the line the stance search checked
+        can then pass a leaf, orchard seed 10202 at sway 0.02: apple_1_1_1 touched
+        leaf_1_1_occ1), else a checked straight line (as long, else shorter: ESCAPE_LENGTHS),
+        tilted from the pull line towards where the held fruit's clearance grows, or straight
+        up; None where no line keeps it clear."""
         hanging = self.others()
         rest = path_samples(line, progress, end, RETREAT_SAMPLES)
         if self.planner.way_back_clear(rest[::-1], fruit, hanging, payload):
-            return line, progress, end, "along the pull line"
+            return line, progress, end, "along the pull line", back_m
         q = self.exec.q()
         tcp = self.data.site_xpos[self.world.tcp_site].copy()
         ends = self.motion.tcp_points(line[[0, -1]])
@@ -252,7 +252,7 @@ class NearFruitMotions:
                     continue
                 self._event(f"{fruit.name}: the pull line would bring the held fruit too close"
                             f" to the tree; escape line {k + 1} at {part:.2f}")  # fmt: skip
-                return alt, 0.0, 1.0, "along an escape line"
+                return alt, 0.0, 1.0, "along an escape line", back_m * part
         return None
 
     def _escape_directions(

@@ -236,7 +236,7 @@ def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_li
     assert not planner.way_back_clear(line[::-1], fruit, episode.others(), payload)
     way = episode._way_back(fruit, line, 0.0, 1.0, back, payload)
     assert way is not None and way[0] is not line  # an escape line, clear with the fruit in it
-    path, start, end, _ = way
+    path, start, end, _, _ = way
     run = path_samples(path, start, end, 40)
     assert planner.way_back_clear(run[::-1], fruit, episode.others(), payload)
     gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
