@@ -14,20 +14,22 @@ from picksim.planner.collision.sphere_batch import _distance, _scratch, _unpack,
 
 
 @nb.njit(cache=True)
-def _same(a, b):
-    return a.shape == b.shape and np.all(a == b)
-
-
-@nb.njit(cache=True)
-def _same_chain(r0, r1):
-    """Whether two unpacked models have the same joint limits and kinematic chain (then the
-    joint frames of one configuration posed for the first serve the second)."""
-    c0, c1 = r0[2], r1[2]
-    return (
-        _same(r0[0], r1[0]) and _same(r0[1], r1[1]) and _same(c0[0], c1[0])
-        and _same(c0[1], c1[1]) and _same(c0[2], c1[2]) and _same(c0[3], c1[3])
-        and _same(c0[4], c1[4]) and _same(c0[5], c1[5]) and _same(c0[6], c1[6])
-    )  # fmt: skip
+def _same_chain(floats, ints, foffs, ioffs, m):
+    """Whether model m has model 0's joint limits and kinematic chain (then the joint frames
+    of one configuration posed for model 0 serve model m): the chain is the head of both
+    packed arrays (`sphere_batch._pack`: floats rotations, translations, axes, q_fixed, lower,
+    upper; ints 9 counts, then parents, kinds, q_index), compared element by element."""
+    f0, fm, i0, im = foffs[0], foffs[m], ioffs[0], ioffs[m]
+    nj, dof = ints[i0], ints[i0 + 7]
+    if ints[im] != nj or ints[im + 7] != dof:
+        return False
+    for k in range(16 * nj + 2 * dof):
+        if floats[f0 + k] != floats[fm + k]:
+            return False
+    for k in range(9, 9 + 3 * nj):
+        if ints[i0 + k] != ints[im + k]:
+            return False
+    return True
 
 
 @nb.njit(cache=True)
@@ -42,7 +44,7 @@ def models(floats, ints, foffs, ioffs):
         buffers.append(_scratch(robots[m]))
     shared = np.zeros(len(robots), np.bool_)
     for m in range(1, len(robots)):
-        shared[m] = _same_chain(robots[0], robots[m])
+        shared[m] = _same_chain(floats, ints, foffs, ioffs, m)
         if shared[m]:
             buffers[m] = (buffers[0][0], buffers[0][1], buffers[m][2])
     return robots, (buffers, shared)
