@@ -34,6 +34,11 @@ PULL_SPEED_MPS = 0.05
 """Twice this (0.1) saves 0.3 s a pick but the arm then springs off its path when the stem
 gives way (orchard seed 7113, apple_1_2_1: 56 mrad tracking error on the retreat)."""
 RETREAT_SPEED_MPS = 0.1
+RETARGET_RAD_PER_S = 0.5
+"""A new path taken by re-aiming is followed over the time left of the motion, but at least
+over its joint length at this mean speed (the peak is 1.5x): one switched to near the end of a
+motion was run in 40 ms and left the tracking tube (orchard seed 10703 at sway 0.04,
+apple_1_1_1: 0.051 rad)."""
 SETTLE_S = 0.2
 """The longest a path-following motion holds its end pose for the servos to catch up
 (`Executor.settled`)."""
@@ -105,7 +110,8 @@ def follow_path(
     columns are used, the base is held) from fraction `start` to `end` of its length in
     `duration_s`, smoothly from rest to rest. `stop()` is asked every physics step (a non-empty
     reason holds the arm where it is and ends the motion); `retarget(q_cmd)` every control
-    period (see `Retarget`); a new path is followed from its start over the time left."""
+    period (see `Retarget`); a new path is followed from its start over the time left (at
+    least RETARGET_RAD_PER_S's worth)."""
     world, data = ex.world, ex.data
     arm = np.arange(world.robot.nq)[world.robot.arm_slice]
     dt = world.model.opt.timestep
@@ -152,7 +158,7 @@ def follow_path(
             if new is not None:
                 replans += 1
                 arc = _Arc(new)
-                left = max(dur - t_local, 4 * CONTROL_PERIOD_S)
+                left = max(dur - t_local, 4 * CONTROL_PERIOD_S, arc.length / RETARGET_RAD_PER_S)
                 dur, s0, s1, k = left, 0.0, 1.0, 0
                 n_move = int(np.ceil(dur / dt))
                 n_total = n_move + int(round(settle_s / dt))

@@ -19,7 +19,12 @@ from picksim.robots.arm_description import UR_REACH_Q
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
 from picksim.scenes.model import Primitive
-from picksim.sim.episode.approach import SETTLE_S, follow_path, path_samples
+from picksim.sim.episode.approach import (
+    RETARGET_RAD_PER_S,
+    SETTLE_S,
+    follow_path,
+    path_samples,
+)
 from picksim.sim.episode.executor import SETTLED_RAD
 from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
 from picksim.sim.world import build_world
@@ -78,6 +83,38 @@ def test_a_line_is_executed_along_the_checked_joint_path(robot):
     # it ends once the servos have caught up (SETTLED_RAD), not after a fixed SETTLE_S
     assert np.max(np.abs(episode.exec.q()[arm] - line[-1, arm])) < SETTLED_RAD
     assert 1.0 < res.duration_s < 1.0 + SETTLE_S
+
+
+def test_a_path_switched_to_near_the_end_of_a_motion_is_not_rushed(robot):
+    """Re-aiming at a swaying fruit switches to a new checked path, followed over the time
+    left, but never faster than RETARGET_RAD_PER_S on average: one taken 40 ms before the end
+    was run in those 40 ms and left the tracking tube (orchard seed 10703, sway 0.04)."""
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    q = episode.exec.q()
+    tcp, axis = _tcp(robot, q), robot.tcp_pose(q).rotation[:, 2]
+    side = np.cross(axis, (0.0, 0.0, 1.0))
+    side /= np.linalg.norm(side)
+    line, why = episode.planner.checked_line(q, tcp + 0.03 * axis, axis, episode.others(), None)
+    assert line is not None, why
+    switched = []
+
+    def retarget(q_cmd):
+        if switched or float(episode.data.time) - t0 < 0.35:  # once, 50 ms before the end
+            return None
+        new, why = episode.planner.checked_line(q_cmd, tcp + 0.03 * axis + 0.03 * side, axis,
+                                                episode.others(), None)  # fmt: skip
+        assert new is not None, why
+        switched.append((float(episode.data.time), new))
+        return new
+
+    t0 = float(episode.data.time)
+    res = follow_path(episode.exec, line, 0.4, retarget=retarget, settle_s=0.0)
+    assert res.completed and switched
+    at, new = switched[0]
+    arm = episode.robot.arm_slice
+    length = float(np.abs(np.diff(new[:, arm], axis=0)).max(axis=1).sum())
+    assert t0 + res.duration_s - at >= length / RETARGET_RAD_PER_S
 
 
 def test_a_line_through_an_obstacle_is_refused(robot):
