@@ -39,6 +39,14 @@ class FruitOutcome:
     joint_path_rad: float = 0.0
     tcp_path_m: float = 0.0
 
+    def add_contacts_of(self, earlier: FruitOutcome) -> None:
+        """Count an earlier try's robot contacts in this outcome too: the row of a fruit tried
+        twice covers both tries (orchard 10704 at sway 0.04: 262 steps in contact in the first
+        try were in the episode's total and in no fruit's row)."""
+        self.contacts += earlier.contacts
+        self.max_penetration_m = max(self.max_penetration_m, earlier.max_penetration_m)
+        self.touched = sorted(set(self.touched) | set(earlier.touched))
+
 
 BIN_TOLERANCE_M = 1e-3
 """A fruit's centre this far outside the bin's inner box still counts as inside."""

@@ -406,6 +406,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
                 continue
             outcome = self._try(fruit)
             outcome.tries = 2
+            outcome.add_contacts_of(first)
             self.outcomes.append(outcome)
         self.contacts.new_attempt()
         self._still_in_bin()

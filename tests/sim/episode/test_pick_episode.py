@@ -168,3 +168,27 @@ def test_a_stance_whose_arm_path_the_planner_did_not_find_is_a_failure_not_unrea
     assert out["reachable"] and out["attempted"] and not out["picked"]
     assert out["stage"] == "stance" and out["reason"].startswith(missing), out["reason"]
     assert m["fruits_reachable"] == 2 and m["fruits_picked"] == 1
+
+
+def test_a_retried_fruit_reports_the_contacts_of_both_tries(monkeypatch):
+    """A fruit whose first try failed before the cup touched it is tried again after the
+    others; its row must still hold the first try's contacts (orchard 10704 at sway 0.04: 262
+    steps in contact in the first try were in the episode's total and in no fruit's row)."""
+    from picksim.robots.robot import load_robot
+    from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
+    from picksim.sim.world import build_world
+
+    scene = generators.generate("orchard", 0, rows=1, trees_per_row=2)
+    episode = PickEpisode(build_world(scene, load_robot()), "de-astar", 0, None, max_fruits=1,
+                          order="nearest")  # fmt: skip
+    tries = iter([
+        FruitOutcome("f", reachable=True, attempted=True, stage="pregrasp", reason="stopped",
+                     contacts=5, max_penetration_m=0.004, touched=["leaf_a"]),
+        FruitOutcome("f", reachable=True, attempted=True, stage="approach", reason="missed",
+                     contacts=2, max_penetration_m=0.001, touched=["leaf_b"]),
+    ])  # fmt: skip
+    monkeypatch.setattr(episode, "_try", lambda fruit: next(tries))
+    (out,) = episode.run()
+    assert out.tries == 2 and out.stage == "approach"
+    assert out.contacts == 7 and out.max_penetration_m == 0.004
+    assert out.touched == ["leaf_a", "leaf_b"]
