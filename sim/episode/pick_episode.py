@@ -363,7 +363,14 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         outcome = self.pick(fruit)
         self._previous = fruit.name
         if not outcome.picked and outcome.attempted:
-            self.recover(fruit)
+            tally = self.contacts.attempt
+            steps = tally.steps_in_contact
+            self.recover(fruit)  # its contacts are this fruit's too (orchard 10717, sway 0.04)
+            if tally.steps_in_contact > steps:
+                outcome.contacts += tally.steps_in_contact - steps
+                outcome.max_penetration_m = max(outcome.max_penetration_m,
+                                                tally.max_penetration_m)  # fmt: skip
+                outcome.touched = sorted(set(outcome.touched) | tally.touched)
         return outcome
 
     def run(self) -> list[FruitOutcome]:

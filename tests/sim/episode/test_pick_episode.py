@@ -192,3 +192,31 @@ def test_a_retried_fruit_reports_the_contacts_of_both_tries(monkeypatch):
     assert out.tries == 2 and out.stage == "approach"
     assert out.contacts == 7 and out.max_penetration_m == 0.004
     assert out.touched == ["leaf_a", "leaf_b"]
+
+
+def test_contacts_of_the_recovery_after_a_failed_pick_are_the_fruits(monkeypatch):
+    """The recovery after a failed pick (the arm back home) is part of that fruit's try: a
+    contact there belongs in its row (orchard 10717 at sway 0.04: the wrist touched a swaying
+    neighbour on the way home, 28 steps in the episode's total and in no fruit's row)."""
+    from picksim.robots.robot import load_robot
+    from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
+    from picksim.sim.world import build_world
+
+    scene = generators.generate("orchard", 0, rows=1, trees_per_row=2)
+    episode = PickEpisode(build_world(scene, load_robot()), "de-astar", 0, None, max_fruits=1,
+                          order="nearest")  # fmt: skip
+    failed = FruitOutcome("f", reachable=True, attempted=True, stage="approach", reason="missed",
+                          contacts=1, touched=["leaf_a"])  # fmt: skip
+
+    def recover(fruit):
+        tally = episode.contacts.attempt
+        tally.steps_in_contact += 3
+        tally.max_penetration_m = 0.002
+        tally.touched.add("fruit/neighbour")
+        return ""
+
+    monkeypatch.setattr(episode, "pick", lambda fruit: failed)
+    monkeypatch.setattr(episode, "recover", recover)
+    (out,) = episode.run()
+    assert out.contacts == 4 and out.max_penetration_m == 0.002
+    assert out.touched == ["fruit/neighbour", "leaf_a"]
