@@ -32,12 +32,16 @@ from picksim.scenes.model import Fruit
 
 NO_HOME_PATH = "no arm path from home to the pre-grasp"
 """The drive test's reason when the arm planner finds no path from home to a stance."""
-WIDE_IK_SOLVES = 3000
+WIDE_IK_SOLVES = 15000
 """Budget of the wide stance search (batched IK solves) when the usual candidates fail. From
 the start pose, all fruit hanging, 600 vs 3000: stances for 14 vs 16 fruit of shelf seed 1002
 (7.3 vs 8.0 s over its 16 fruit), 13 vs 14 of shelf 1009 (10.2 vs 9.5 s), 13 vs 14 of trellis
 1003 (14.0 vs 14.8 s): the oracle's rarer basins (its random arm seeds, level 4) come after
-~1500-2000 solves."""
+~1500-2000 solves. 3000 vs 15000: trellis seed 10600 (8 fruit), tomato_0_5 was called
+unreachable after 3000, where `picksim reach` finds its stance after 7648 solves (extra arm
+seeds); 15000 finds and picks it; the other 29 episodes of `picksim eval` over the five
+generators, seeds 10600:10606, 8 fruit, are unchanged (a search that fails costs ~0.1 ms a
+solve more)."""
 
 
 RETREAT_CLEARANCE_M = 0.002
