@@ -20,6 +20,7 @@ from picksim.planner.collision.environment import Environment, environment_from_
 from picksim.planner.collision.sphere_batch import distance_one, distances, edges, pack_model
 from picksim.planner.collision.sphere_collision import obstacle_distance, self_pairs
 from picksim.planner.collision.sphere_kinematics import sphere_positions
+from picksim.planner.collision.sphere_models import edges_all, valid_rows
 from picksim.planner.collision.sphere_robot import (
     LinkSpheres,
     SphereRobot,
@@ -32,6 +33,14 @@ from picksim.scenes.model import Primitive
 
 if TYPE_CHECKING:
     from picksim.robots.sphere_model import SphereModel
+
+
+def _rows(qs: np.ndarray, dof: int) -> np.ndarray | None:
+    """qs as a contiguous (N, dof) float array, or None when it is not one."""
+    qs = np.asarray(qs, dtype=float)
+    if qs.ndim == 2 and qs.shape[1] == dof:
+        return np.ascontiguousarray(qs)
+    return None
 
 
 class SphereChecker:
@@ -93,10 +102,7 @@ class SphereChecker:
         return self.robot.chain.upper
 
     def _rows(self, qs: np.ndarray) -> np.ndarray | None:
-        qs = np.asarray(qs, dtype=float)
-        if qs.ndim == 2 and qs.shape[1] == self.dof:
-            return np.ascontiguousarray(qs)
-        return None
+        return _rows(qs, self.dof)
 
     def _distances(self, qs: np.ndarray, best: float) -> np.ndarray:
         rows = self._rows(qs)
@@ -180,3 +186,36 @@ def packed_models(checker: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     foffs = np.cumsum([0, *map(len, floats)]).astype(np.int64)
     ioffs = np.cumsum([0, *map(len, ints)]).astype(np.int64)
     return np.concatenate(floats), np.concatenate(ints), foffs, ioffs
+
+
+class PackedModels:
+    """Several sphere models answered together (`AllOf`'s compiled path): `packed_models`'
+    arrays and the kernels over them (`sphere_models.valid_rows`, `edges_all`). Each method
+    returns None for input it does not take (wrong shape, a resolution that is not > 0): the
+    caller then asks the checkers in turn, which answer or raise as they do."""
+
+    def __init__(self, packed: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], dof: int):
+        self.packed, self.dof = packed, dof
+
+    @classmethod
+    def of(cls, checker: object) -> PackedModels | None:
+        packed = packed_models(checker)
+        return None if packed is None else cls(packed, checker.dof)
+
+    def valid(self, qs: np.ndarray) -> np.ndarray | None:
+        rows = _rows(qs, self.dof)
+        if rows is None:
+            return None
+        out = np.empty(len(rows), dtype=bool)
+        valid_rows(rows, *self.packed, out)
+        return out
+
+    def edges_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray | None:
+        ra, rb = _rows(a, self.dof), _rows(b, self.dof)
+        if ra is None or rb is None or len(ra) != len(rb):
+            return None
+        if not (np.isfinite(resolution) and resolution > 0):
+            return None
+        out = np.empty(len(ra), dtype=bool)
+        edges_all(ra, rb, float(resolution), *self.packed, out)
+        return out

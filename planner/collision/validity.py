@@ -48,24 +48,18 @@ class AllOf:
 
     def __init__(self, first: ValidityChecker, *rest: ValidityChecker) -> None:
         self.checkers = (first, *rest)
-        self._fused: tuple | bool | None = None  # the compiled models, once asked for
+        self._fused = None  # the compiled models (`sphere_checker.PackedModels`), once asked for
 
-    def _compiled(self) -> tuple | None:
-        """When every checker is a `SphereChecker` (nested AllOfs too), their packed models:
-        one compiled call then answers for all of them (`sphere_models.valid_rows`,
-        `edges_all`), with the verdicts of the checkers in turn (a planner's many small
-        batches paid ~4 Python calls each). None otherwise."""
+    def _compiled(self):
+        """When every checker is a `SphereChecker` (nested AllOfs too), their
+        `sphere_checker.PackedModels`: one compiled call then answers for all of them, with
+        the verdicts of the checkers in turn (a planner's many small batches paid ~4 Python
+        calls each). None otherwise."""
         if self._fused is None:
-            from picksim.planner.collision.sphere_checker import packed_models  # builds on this
+            from picksim.planner.collision.sphere_checker import PackedModels  # builds on this
 
-            self._fused = packed_models(self) or False
+            self._fused = PackedModels.of(self) or False
         return self._fused or None
-
-    def _rows(self, qs: np.ndarray) -> np.ndarray | None:
-        qs = np.asarray(qs, dtype=float)
-        if qs.ndim == 2 and qs.shape[1] == self.dof:
-            return np.ascontiguousarray(qs)
-        return None
 
     @property
     def dof(self) -> int:
@@ -86,12 +80,9 @@ class AllOf:
 
     def valid(self, qs: np.ndarray) -> np.ndarray:
         qs = np.atleast_2d(qs)
-        packed, rows = self._compiled(), self._rows(qs)
-        if packed is not None and rows is not None:
-            from picksim.planner.collision.sphere_models import valid_rows
-
-            out = np.empty(len(rows), dtype=bool)
-            valid_rows(rows, *packed, out)
+        fused = self._compiled()
+        out = fused.valid(qs) if fused is not None else None
+        if out is not None:
             return out
         ok = self.checkers[0].valid(qs)
         for c in self.checkers[1:]:
@@ -105,13 +96,9 @@ class AllOf:
 
     def edges_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
         a, b = np.atleast_2d(a), np.atleast_2d(b)
-        packed, ra, rb = self._compiled(), self._rows(a), self._rows(b)
-        usable = ra is not None and rb is not None and len(ra) == len(rb)
-        if packed is not None and usable and np.isfinite(resolution) and resolution > 0:
-            from picksim.planner.collision.sphere_models import edges_all
-
-            out = np.empty(len(ra), dtype=bool)
-            edges_all(ra, rb, float(resolution), *packed, out)
+        fused = self._compiled()
+        out = fused.edges_valid(a, b, resolution) if fused is not None else None
+        if out is not None:
             return out
         ok = self.checkers[0].edges_valid(a, b, resolution)
         for c in self.checkers[1:]:

@@ -172,7 +172,12 @@ def line_duration(distance_m: float, speed_mps: float) -> float:
     return max(distance_m / speed_mps, 4 * CONTROL_PERIOD_S)
 
 
+def contact_point(ex: Executor, fruit_body: int, axis: np.ndarray, offset_m: float) -> np.ndarray:
+    """Where the cup meets the fruit as MuJoCo has it now (centre - axis * offset)."""
+    return ex.data.xpos[fruit_body] - axis * offset_m
+
+
 def contact_miss(ex: Executor, fruit_body: int, axis: np.ndarray, offset_m: float) -> float:
-    """Distance from the TCP to the fruit's current contact point (centre - axis * offset)."""
-    contact = ex.data.xpos[fruit_body] - axis * offset_m
+    """Distance from the TCP to the fruit's current contact point (`contact_point`)."""
+    contact = contact_point(ex, fruit_body, axis, offset_m)
     return float(np.linalg.norm(ex.data.site_xpos[ex.world.tcp_site] - contact))

@@ -43,9 +43,13 @@ class FruitOutcome:
         """Count an earlier try's robot contacts in this outcome too: the row of a fruit tried
         twice covers both tries (orchard 10704 at sway 0.04: 262 steps in contact in the first
         try were in the episode's total and in no fruit's row)."""
-        self.contacts += earlier.contacts
-        self.max_penetration_m = max(self.max_penetration_m, earlier.max_penetration_m)
-        self.touched = sorted(set(self.touched) | set(earlier.touched))
+        self.add_contacts(earlier.contacts, earlier.max_penetration_m, earlier.touched)
+
+    def add_contacts(self, steps: int, max_penetration_m: float, touched: Iterable[str]) -> None:
+        """Count `steps` more physics steps in contact, as deep and with what they touched."""
+        self.contacts += steps
+        self.max_penetration_m = max(self.max_penetration_m, max_penetration_m)
+        self.touched = sorted(set(self.touched) | set(touched))
 
 
 BIN_TOLERANCE_M = 1e-3

@@ -5,6 +5,8 @@ motions); split out of pick_episode.py by job, unchanged."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from picksim.planner.collision.environment import points_clearance
@@ -20,6 +22,7 @@ from picksim.sim.episode.approach import (
     RETREAT_SPEED_MPS,
     TRACK_TOLERANCE_M,
     contact_miss,
+    contact_point,
     line_duration,
     path_samples,
 )
@@ -43,6 +46,16 @@ ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
 held fruit clear (`way_back_clear`) is enough for the drop's motion to start there."""
 
 
+class WayBack(NamedTuple):
+    """A retreat: fractions `start` to `end` of joint path `path`, `length_m` of TCP travel."""
+
+    path: np.ndarray
+    start: float
+    end: float
+    along: str
+    length_m: float
+
+
 class NearFruitMotions:
     """The approach, pull line and retreat of `PickEpisode` (see the module docstring)."""
 
@@ -52,7 +65,7 @@ class NearFruitMotions:
         fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
         axis, offset = stance.axis, fruit.radius - CONTACT_DEPTH_M
         q0 = self.exec.q()
-        aim = self.data.xpos[fruit_body] - axis * offset
+        aim = contact_point(self.exec, fruit_body, axis, offset)
         line, why = self.planner.checked_line(q0, aim, axis, self.others(), fruit)
         if line is None:  # the base stopped a few mm off the stance: try the stance's own line
             arm = self.robot.arm_slice
@@ -90,30 +103,32 @@ class NearFruitMotions:
         reason = self._approach_ended(res, out)
         if reason:
             return reason
+        return self._close_in(fruit, fruit_body, axis, offset, out)
+
+    def _close_in(self, fruit: Fruit, fruit_body: int, axis: np.ndarray, offset: float,
+                  out: FruitOutcome) -> str:  # fmt: skip
+        """Where the approach line ended with the cup off a swaying fruit, close in again
+        along a new checked line to where it is then (APPROACH_CHASES times at most), the cup
+        holding still while no line passes (CHASE_WAIT_S); "" once the cup is on the fruit."""
         miss = contact_miss(self.exec, fruit_body, axis, offset)
         chases, waited = 0, 0.0
         while miss > CONTACT_TOLERANCE_M and self.sway.active and chases < APPROACH_CHASES:
             q = self.exec.q()
-            aim = self.data.xpos[fruit_body] - axis * offset
+            aim = contact_point(self.exec, fruit_body, axis, offset)
             line, why = self.planner.checked_line(q, aim, axis, self.others(), fruit)
             if line is None:  # out of reach or blocked now: it swings back within a period
                 if waited >= CHASE_WAIT_S:
                     return (f"cup missed the fruit by {miss * 100:.1f} cm; no line to close"
                             f" in again within {waited:.1f} s ({why})")  # fmt: skip
-                hold = np.vstack([q, q])
-                res = self.motion.follow_line(hold, CHASE_POLL_S, out, settle_s=0.0)
+                res = self.motion.follow_line(np.vstack([q, q]), CHASE_POLL_S, out, settle_s=0.0)
                 waited += CHASE_POLL_S
-                reason = self._approach_ended(res, out, more=True)
-                if reason:
-                    return reason
-                miss = contact_miss(self.exec, fruit_body, axis, offset)
-                continue
-            chases += 1
-            self._event(f"{fruit.name}: cup missed by {miss * 100:.1f} cm, closing in again")
-            res = self.motion.follow_line(
-                line, line_duration(miss, APPROACH_SPEED_MPS), out,
-                retarget=self._follower(fruit, axis, offset, aim),
-            )  # fmt: skip
+            else:
+                chases += 1
+                self._event(f"{fruit.name}: cup missed by {miss * 100:.1f} cm, closing in again")
+                res = self.motion.follow_line(
+                    line, line_duration(miss, APPROACH_SPEED_MPS), out,
+                    retarget=self._follower(fruit, axis, offset, aim),
+                )  # fmt: skip
             reason = self._approach_ended(res, out, more=True)
             if reason:
                 return reason
@@ -152,7 +167,7 @@ class NearFruitMotions:
         aimed = [np.asarray(aim, dtype=float)]
 
         def retarget(q_cmd: np.ndarray):
-            now = self.data.xpos[fruit_body] - axis * offset
+            now = contact_point(self.exec, fruit_body, axis, offset)
             drift = float(np.linalg.norm(now - aimed[0]))
             if drift <= TRACK_TOLERANCE_M:
                 return None
@@ -206,11 +221,11 @@ class NearFruitMotions:
         way = self._way_back(fruit, line, progress, end, back, payload)
         if way is None:
             return "retreat: no way back keeps the fruit in the cup clear of the tree"
-        path, start, stop, along, length = way
-        self._event(f"{fruit.name}: retreat {length * 100:.1f} cm {along}")
+        self._event(f"{fruit.name}: retreat {way.length_m * 100:.1f} cm {way.along}")
         res = self.motion.follow_line(
-            path, line_duration(length, RETREAT_SPEED_MPS), out, start=start, end=stop
-        )
+            way.path, line_duration(way.length_m, RETREAT_SPEED_MPS), out, start=way.start,
+            end=way.end,
+        )  # fmt: skip
         if res.stopped_by:
             self.motion.back_out(res.executed, f"retreat: {res.stopped_by}", out)
             return f"retreat: stopped, {res.stopped_by}"
@@ -225,24 +240,24 @@ class NearFruitMotions:
         end: float,
         back_m: float,
         payload: Payload,
-    ) -> tuple[np.ndarray, float, float, str, float] | None:
-        """The path the cup backs out along with the fruit in it (path, fractions from and
-        to, a description, its length in m): the rest of the checked pull line where it keeps
-        the held fruit clear (`way_back_clear`, the fruit where the suction weld holds it: a
-        swaying fruit is taken off its nominal place, and the line the stance search checked
-        can then pass a leaf, orchard seed 10202 at sway 0.02: apple_1_1_1 touched
-        leaf_1_1_occ1), else a checked straight line (as long, else shorter: ESCAPE_LENGTHS),
-        tilted from the pull line towards where the held fruit's clearance grows, or straight
-        up; None where no line keeps it clear."""
+    ) -> WayBack | None:
+        """The path the cup backs out along with the fruit in it: the rest of the checked
+        pull line where it keeps the held fruit clear (`way_back_clear`, the fruit where the
+        suction weld holds it: a swaying fruit is taken off its nominal place, and the line the
+        stance search checked can then pass a leaf, orchard seed 10202 at sway 0.02:
+        apple_1_1_1 touched leaf_1_1_occ1), else a checked straight line (as long, else
+        shorter: ESCAPE_LENGTHS), tilted from the pull line towards where the held fruit's
+        clearance grows, or straight up; None where no line keeps it clear."""
         hanging = self.others()
         rest = path_samples(line, progress, end, RETREAT_SAMPLES)
         if self.planner.way_back_clear(rest[::-1], fruit, hanging, payload):
-            return line, progress, end, "along the pull line", back_m
+            return WayBack(line, progress, end, "along the pull line", back_m)
         q = self.exec.q()
         tcp = self.data.site_xpos[self.world.tcp_site].copy()
         ends = self.motion.tcp_points(line[[0, -1]])
         axis = (ends[0] - ends[1]) / max(float(np.linalg.norm(ends[0] - ends[1])), 1e-9)
-        for k, direction in enumerate(self._escape_directions(fruit, axis, q, payload)):
+        directions = self._escape_directions(fruit, axis, q, payload, hanging)
+        for k, direction in enumerate(directions):
             for part in ESCAPE_LENGTHS:  # the whole way back, else as far as clears the fruit
                 end_tcp = tcp + direction * back_m * part
                 alt, _ = self.planner.checked_line(q, end_tcp, axis, hanging, fruit)
@@ -252,16 +267,16 @@ class NearFruitMotions:
                     continue
                 self._event(f"{fruit.name}: the pull line would bring the held fruit too close"
                             f" to the tree; escape line {k + 1} at {part:.2f}")  # fmt: skip
-                return alt, 0.0, 1.0, "along an escape line", back_m * part
+                return WayBack(alt, 0.0, 1.0, "along an escape line", back_m * part)
         return None
 
     def _escape_directions(
-        self, fruit: Fruit, axis: np.ndarray, q: np.ndarray, payload: Payload
+        self, fruit: Fruit, axis: np.ndarray, q: np.ndarray, payload: Payload, hanging: list
     ) -> list[np.ndarray]:
         """Unit directions for the cup to back out along from q: the pull line (-axis) tilted
         by ESCAPE_TILTS_DEG towards the gradient of the held fruit's clearance (finite
         differences over the planning world), then straight up."""
-        world = self.planner.world_environment(self.others(), fruit)
+        world = self.planner.world_environment(hanging, fruit)
         center = self.planner.held_centers(q[None], payload)[0]
         h = 0.005
         probes = np.vstack([center + h * np.eye(3), center - h * np.eye(3)])

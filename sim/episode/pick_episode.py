@@ -367,10 +367,8 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
             steps = tally.steps_in_contact
             self.recover(fruit)  # its contacts are this fruit's too (orchard 10717, sway 0.04)
             if tally.steps_in_contact > steps:
-                outcome.contacts += tally.steps_in_contact - steps
-                outcome.max_penetration_m = max(outcome.max_penetration_m,
-                                                tally.max_penetration_m)  # fmt: skip
-                outcome.touched = sorted(set(outcome.touched) | tally.touched)
+                outcome.add_contacts(tally.steps_in_contact - steps, tally.max_penetration_m,
+                                     tally.touched)  # fmt: skip
         return outcome
 
     def run(self) -> list[FruitOutcome]:

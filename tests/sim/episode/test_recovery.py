@@ -261,7 +261,7 @@ def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_li
     assert line is not None, why
     payload = Payload((0.015, 0.0, nominal.center[2]), nominal.radius)  # taken 15 mm off-centre
     way = episode._way_back(fruit, line, 0.0, 1.0, back, payload)
-    assert way is not None and way[0] is line  # nothing near: the pull line itself
+    assert way is not None and way.path is line  # nothing near: the pull line itself
     center = episode.planner.held_centers(q[None], payload)[0]
     side = (center - on_axis) / np.linalg.norm(center - on_axis)
     half = 0.02  # beside the held fruit's way back, 5 mm into it, clear of the arm's
@@ -272,9 +272,8 @@ def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_li
     assert planner.checked_line(q, tcp - axis * back, axis, episode.others(), fruit)[0] is not None
     assert not planner.way_back_clear(line[::-1], fruit, episode.others(), payload)
     way = episode._way_back(fruit, line, 0.0, 1.0, back, payload)
-    assert way is not None and way[0] is not line  # an escape line, clear with the fruit in it
-    path, start, end, _, _ = way
-    run = path_samples(path, start, end, 40)
+    assert way is not None and way.path is not line  # an escape line, clear with the fruit in it
+    run = path_samples(way.path, way.start, way.end, 40)
     assert planner.way_back_clear(run[::-1], fruit, episode.others(), payload)
     gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
     assert np.all(gap - fruit.radius > 0.0)  # never touches the box
