@@ -6,10 +6,12 @@ Per order: episodes, picked/reachable, episodes with robot contacts, simulated e
 episode), picks per hour (mean and worst), base drives per picked fruit, the episode's seconds
 of arm motion and of the rest (drives, waits), wall time over the raw `mj_step` time of the
 same simulated duration (mean and worst; recording on with --record). Then, per order against
-nearest-first on the same seeds: the cut in episode time (mean, worst seed), on how many seeds
-it is shorter, and the cut it would make if nothing but its arm's motions took time (the
-ceiling of what driving less can give). The issue's targets are printed beside the figures
-they judge, then the reasons of every fruit not picked.
+each baseline run (nearest-first sharing stances greedily; nearest-first with a drive per
+fruit, picksim before stance sharing and the issue's "before") on the same seeds: the cut in
+episode time (mean, worst seed), on how many seeds it is shorter, and the cut it would make if
+nothing but its arm's motions took time (the ceiling of what driving less can give). The
+issue's targets are printed beside the figures they judge, then the reasons of every fruit
+not picked.
 
 The raw `mj_step` time: the seed's world, the robot holding its start pose, 2000 steps timed,
 per step, times the episode's simulated steps (the issue's measure). An episode's own steps
@@ -18,7 +20,7 @@ inside `mj_step` during the episode is measured too, and wall over it is the ove
 what planning, Python and recording add to the physics actually run. Run with --workers 1
 for wall figures (two episodes at once on two cores share the memory bus and the caches).
 
-    .venv/bin/python scripts/bench_throughput.py --seeds 7100:7150 --orders nearest two-opt de
+    .venv/bin/python scripts/bench_throughput.py --seeds 7100:7150 --orders nearest-each exact
 """
 
 from __future__ import annotations
@@ -40,6 +42,11 @@ from picksim.sim.scene_source import resolve_scene
 from picksim.sim.world import build_world
 
 RAW_STEPS = 2000
+BASELINES = {
+    "nearest": "nearest-first (stances shared greedily)",
+    "nearest-each": "nearest-first with a drive per fruit (the issue's baseline, ccef6d5's way)",
+}
+"""The orders the others are measured against, each in its own table when it is run."""
 
 
 def raw_step_seconds(seed: int) -> tuple[float, float]:
@@ -141,16 +148,16 @@ def main() -> None:
             _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["steps"] for s in range(a, b)]),
         ]
         print("| " + " | ".join(cells) + " |")
-    if "nearest" in args.orders:
-        print("\nepisode time against nearest-first, same seeds (target: >= 25% shorter)\n")
+    for base in (b for b in BASELINES if b in args.orders):
+        print(f"\nepisode time against {BASELINES[base]}, same seeds (target: >= 25% shorter)\n")
         print("| order | mean cut | worst seed's cut | seeds shorter / longer | the cut if it "
               "spent 0 s but its arm's: mean (worst seed) |\n|---|---|---|---|---|")  # fmt: skip
+        before = [by[(s, base)]["m"]["sim_time_s"] for s in range(a, b)]
         for o in args.orders:
-            if o == "nearest":
+            if o in BASELINES:
                 continue
-            near = [by[(s, "nearest")]["m"]["sim_time_s"] for s in range(a, b)]
-            cut = [1 - by[(s, o)]["m"]["sim_time_s"] / t for s, t in zip(range(a, b), near)]
-            bound = [1 - _arm_s(by[(s, o)]["m"]) / t for s, t in zip(range(a, b), near)]
+            cut = [1 - by[(s, o)]["m"]["sim_time_s"] / t for s, t in zip(range(a, b), before)]
+            bound = [1 - _arm_s(by[(s, o)]["m"]) / t for s, t in zip(range(a, b), before)]
             shorter = sum(c > 0 for c in cut)
             longer = sum(c < 0 for c in cut)
             print(f"| {o} | {np.mean(cut):.1%} | {min(cut):.1%} | {shorter} / {longer} | "

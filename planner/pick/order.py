@@ -211,4 +211,14 @@ DEFAULT_ORDER = "exact"
 -12.0% (each longer than nearest-first on 1 seed)."""
 NEAREST = "nearest"
 """In an episode, "nearest" is the classic greedy baseline with no plan: each time, the fruit
-nearest to the base in the plane (`PickEpisode.next_fruit`)."""
+nearest to the base in the plane (`PickEpisode.next_fruit`), picked from where the base
+stands when the arm reaches it from there (stances shared greedily)."""
+NEAREST_EACH = "nearest-each"
+"""Nearest-first with a stance of its own for every fruit: the base is driven to a stance
+searched for each fruit (the one where it stands is tried only when that search finds none).
+picksim before stance sharing (ccef6d5): the issue's baseline, beside which "nearest" is the
+stronger one."""
+UNPLANNED = (NEAREST, NEAREST_EACH)
+"""The orders an episode follows with no visit plan."""
+EPISODE_ORDERS = (*UNPLANNED, *(o for o in ORDERS if o not in UNPLANNED))
+"""Every order an episode takes (`--order`)."""

@@ -11,7 +11,7 @@ import math
 import time
 from pathlib import Path
 
-from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
+from picksim.planner.pick.order import DEFAULT_ORDER, EPISODE_ORDERS
 from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim import provenance
 from picksim.sim.episode.hold_episode import run_hold
@@ -37,9 +37,10 @@ DEFAULT_PLANNER = "de-astar"
 
 def add_order_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--order", choices=[NEAREST, *(o for o in ORDERS if o != NEAREST)],
+        "--order", choices=EPISODE_ORDERS,
         default=DEFAULT_ORDER,
-        help=f"visiting order of the fruit (default {DEFAULT_ORDER}; nearest: the greedy baseline)",
+        help=f"visiting order of the fruit (default {DEFAULT_ORDER}; nearest: the greedy baseline;"
+        " nearest-each: nearest-first, a drive to a stance of its own for every fruit)",
     )  # fmt: skip
 
 

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
+from picksim.planner.pick.order import DEFAULT_ORDER, EPISODE_ORDERS, NEAREST_EACH, UNPLANNED
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
 from picksim.planner.pick.stance import Stance, StanceFailure
 from picksim.planner.pick.visit_plan import VisitPlan, plan_visits
@@ -53,10 +53,13 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         planner_options: Mapping[str, Any] | None = None,
         order: str = DEFAULT_ORDER,
     ) -> None:
-        if order not in (NEAREST, *ORDERS):
-            raise ValueError(f"unknown order {order!r} (known: {', '.join(ORDERS)})")
+        if order not in EPISODE_ORDERS:
+            raise ValueError(f"unknown order {order!r} (known: {', '.join(EPISODE_ORDERS)})")
         self.world = world
         self.order = order
+        self.shares = order != NEAREST_EACH
+        """Whether a fruit may be picked from the stance of the one before (every order but
+        nearest-each, the baseline that drives to a stance of each fruit's own)."""
         self.visit_plan: VisitPlan | None = None
         self.robot = world.robot
         self.seed = seed
@@ -150,7 +153,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         else:
             plan = self.visit_plan
             planned = plan.stances.get(fruit.name) if plan else None
-            stay_first = plan is None or plan.same_group(self._previous, fruit.name)
+            stay_first = plan.same_group(self._previous, fruit.name) if plan else self.shares
             stance = self.planner.stance(fruit, self._folded_q(), self.others(), self.rng,
                                          planned, stay_first)  # fmt: skip
         if isinstance(stance, StanceFailure):
@@ -338,7 +341,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         """Whether the fruit picked next has a stance with the base where it stands (it is
         then kept for that pick, and the arm goes from the drop straight to its pre-grasp)."""
         rest = [f for f in self._remaining if f.name != fruit.name]
-        if not rest:
+        if not rest or not self.shares:
             return False
         nxt = self.next_fruit(rest)
         if self.visit_plan is not None and not self.visit_plan.same_group(fruit.name, nxt.name):
@@ -383,7 +386,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
             self.recorder.log_static()
             self.recorder.step(self.data)
         self._event(f"episode start: {len(remaining)} fruit to pick")
-        if self.order != NEAREST and remaining:
+        if self.order not in UNPLANNED and remaining:
             self.visit_plan = plan_visits(
                 self.planner, remaining, self.exec.q(), self.others(), self.order, self.seed
             )

@@ -19,7 +19,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from picksim.planner.pick.order import DEFAULT_ORDER, NEAREST, ORDERS
+from picksim.planner.pick.order import DEFAULT_ORDER, EPISODE_ORDERS
 from picksim.planner.pick.reach_oracle import DEFAULT_MAX_IK_SOLVES, ReachOracle, ripe_fruit
 from picksim.planner.registry import planner_error
 from picksim.robots.arm_description import DEFAULT_ROBOT
@@ -46,8 +46,8 @@ def check_episode_args(
 ) -> None:
     """Raise InputError (one line) for an unknown or broken planner (a plugin's: see
     `planner.registry`), an unknown order, a fruit cap < 1 or a bad sway."""
-    if order != NEAREST and order not in ORDERS:
-        raise InputError(f"unknown order {order!r} (known: {', '.join(ORDERS)})")
+    if order not in EPISODE_ORDERS:
+        raise InputError(f"unknown order {order!r} (known: {', '.join(EPISODE_ORDERS)})")
     if fruits is not None and fruits < 1:
         raise InputError(f"--fruits must be >= 1, got {fruits}")
     reason = planner_error(planner)  # a plugin is imported and built here, once

@@ -220,3 +220,18 @@ def test_contacts_of_the_recovery_after_a_failed_pick_are_the_fruits(monkeypatch
     (out,) = episode.run()
     assert out.contacts == 4 and out.max_penetration_m == 0.002
     assert out.touched == ["fruit/neighbour", "leaf_a"]
+
+
+def test_nearest_each_drives_to_a_stance_of_its_own_for_every_fruit():
+    """The issue's baseline ("nearest-each", picksim before stance sharing) drives the base
+    once per picked fruit, where "nearest" picks a fruit from where the base stands when the
+    arm reaches it (this scene: 4 fruit on two trees, 3 drives). Same fruit, same order."""
+    from picksim.sim.evaluation.episode_job import run_pick
+
+    scene = generators.generate("orchard", 0, rows=1, trees_per_row=2)
+    shared = run_pick(scene, 0, "de-astar", 4, order="nearest")
+    each = run_pick(scene, 0, "de-astar", 4, order="nearest-each")
+    assert shared["fruits_picked"] == each["fruits_picked"] == 4
+    assert shared["base_drives"] < 4 and each["base_drives"] == 4
+    assert [f["name"] for f in each["fruit"]] == [f["name"] for f in shared["fruit"]]
+    assert each["robot_obstacle_contacts"] == 0
