@@ -138,11 +138,12 @@ class BasePlanner:
         cand = cand[grid.contains(cand)]
         return cand[~grid.blocked[tuple(cand.T)]]
 
-    def _start(self, q: np.ndarray, checker: ValidityChecker, escape):
-        """The grid for `checker` and the cell q's base connects to (cached, see _starts)."""
-        key = (checker, tuple(np.round(np.asarray(q[:3], float), 9)))
+    def _start(self, q: np.ndarray, checker: ValidityChecker, escape, round_fallen: bool):
+        """The grid for `checker` (`round_fallen`: with the fruit lying on the floor blocked)
+        and the cell q's base connects to (cached, see _starts)."""
+        key = (checker, tuple(np.round(np.asarray(q[:3], float), 9)), round_fallen)
         if key not in self._starts:
-            grid = self._grid_for(checker)
+            grid = self._grid_for(checker) if round_fallen else self.grid
             cell = self._connect(q, np.asarray(q[:2], float), float(q[2]), checker, grid, escape)
             self._starts[key] = (grid, cell)
             while len(self._starts) > START_CACHE:
@@ -242,7 +243,26 @@ class BasePlanner:
         return checker.escape_valid
 
     def plan(self, q: np.ndarray, goal: np.ndarray, checker: ValidityChecker) -> PlanResult:
-        """Base waypoints (K, 3) of (x, y, yaw) from q's base to `goal`, arm at home."""
+        """Base waypoints (K, 3) of (x, y, yaw) from q's base to `goal`, arm at home: on the
+        grid with the fruit lying on the floor blocked (`_grid_for`), else on the grid without
+        them, the exact check judging the way past them. The discs round a fallen fruit are
+        the footprint's circle, wider than the chassis box, and can wall the base in (orchard
+        seed 10717 at sway 0.04: a fruit let go rolled to 0.57 m of the base, between two
+        trees, and every drive from there failed "the goal is not reachable from the start":
+        7 fruit called unreachable)."""
+        res = self._plan(q, goal, checker, True)
+        if not res.solved and self._has_fallen(checker):
+            past = self._plan(q, goal, checker, False)
+            if past.solved:
+                return past
+        return res
+
+    def _has_fallen(self, checker: ValidityChecker) -> bool:
+        low = getattr(getattr(checker, "footprint", None), "low_fruit", ())
+        return any(f.pos[2] - f.radius < FALLEN_Z_M for f in low)
+
+    def _plan(self, q: np.ndarray, goal: np.ndarray, checker: ValidityChecker,
+              round_fallen: bool) -> PlanResult:  # fmt: skip
         t0 = time.perf_counter()
         stats = PlanStats()
         if np.max(np.abs(np.asarray(goal[:3], float) - np.asarray(q[:3], float))) < SAME_POSE:
@@ -251,7 +271,7 @@ class BasePlanner:
         start_xy, goal_xy = np.asarray(q[:2], float), np.asarray(goal[:2], float)
         dyaw = self._configs(q, np.zeros((2, 2)), q[2], goal[2])[-1, 2]
         escape = self._escape(q, checker)
-        grid, s_cell = self._start(q, checker, escape)
+        grid, s_cell = self._start(q, checker, escape, round_fallen)
         g_cell = self._connect(q, goal_xy, float(dyaw), checker, grid)
         if s_cell is None or g_cell is None:
             which = "start" if s_cell is None else "goal"

@@ -35,7 +35,8 @@ from picksim.planner.pick.stance_search import StanceSearch
 from picksim.planner.registry import make_planner
 from picksim.robots.ik import IKSolver
 from picksim.robots.robot import Robot
-from picksim.scenes.model import Fruit, Primitive, Scene
+from picksim.scenes.geometry import segment_pose
+from picksim.scenes.model import Fruit, Primitive, Scene, Vec3
 
 ARM_PLAN_EXPANSIONS = 5000
 """The arm planner's budget in lattice expansions: the outcome of a query depends on the work
@@ -88,8 +89,27 @@ FLOOR_BEYOND_M = 2.0
 """The ground slab reaches this far past the drivable floor (the arm reaches past its edge)."""
 
 
+@dataclass(frozen=True)
+class SwayingFruit(Fruit):
+    """A hanging fruit seen swaying: its centre anywhere on the line pos - sway .. pos + sway
+    (the envelope a tracker watching it for a period estimates), which the planner keeps the
+    robot clear of. A fruit the planner sees where it is at one instant can be twice the
+    amplitude away a second later (orchard seeds 10715 and 10717 at sway 0.04: the held fruit
+    and the wrist touched swaying neighbours the plan had passed with its 15 mm margin)."""
+
+    sway: Vec3 = (0.0, 0.0, 0.0)
+
+
 def fruit_obstacle(fruit: Fruit) -> Primitive:
-    return Primitive(f"fruit/{fruit.name}", "sphere", (fruit.radius,), fruit.pos, kind="fruit")
+    """A hanging fruit as an obstacle: a sphere, or for a `SwayingFruit` the capsule its
+    sway sweeps."""
+    name = f"fruit/{fruit.name}"
+    half = np.asarray(getattr(fruit, "sway", (0.0, 0.0, 0.0)), dtype=float)
+    if not half.any():
+        return Primitive(name, "sphere", (fruit.radius,), fruit.pos, kind="fruit")
+    pos = np.asarray(fruit.pos, dtype=float)
+    centre, quat, length = segment_pose(pos - half, pos + half)
+    return Primitive(name, "capsule", (fruit.radius, length), centre, quat, kind="fruit")
 
 
 @dataclass
@@ -165,7 +185,8 @@ class PickPlanner(StanceSearch):
     @staticmethod
     def _world_key(hanging: list[Fruit], target: Fruit | None) -> tuple:
         skip = None if target is None else target.name
-        return tuple((f.name, f.pos, f.radius) for f in hanging if f.name != skip)
+        return tuple((f.name, f.pos, f.radius, getattr(f, "sway", None)) for f in hanging
+                     if f.name != skip)  # fmt: skip
 
     def world_environment(self, hanging: list[Fruit], target: Fruit | None) -> Environment:
         """The planning world (`_obstacles`: margins included) packed for distance queries

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from picksim.planner.pick.order import DEFAULT_ORDER, EPISODE_ORDERS, NEAREST_EACH, UNPLANNED
-from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner
+from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner, SwayingFruit
 from picksim.planner.pick.stance import Stance, StanceFailure
 from picksim.planner.pick.visit_plan import VisitPlan, plan_visits
 from picksim.scenes.model import Fruit
@@ -115,14 +115,20 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
 
     # -- helpers -------------------------------------------------------------------------
     def others(self) -> list[Fruit]:
-        """Every fruit that is an obstacle now, where MuJoCo has it now (hanging, swaying, or
-        fallen after a failed pick); not the fruit in the bin or in the cup."""
-        out = []
-        for f in self.world.scene.fruit:
+        """Every fruit that is an obstacle now, where MuJoCo has it now (hanging, or fallen
+        after a failed pick); not the fruit in the bin or in the cup. A fruit swaying on its
+        stem is the line its sway sweeps (`SwayingFruit`), not where it is this instant."""
+        out: list[Fruit] = []
+        for k, f in enumerate(self.world.scene.fruit):
             if f.name in self.in_bin or f.name == self.held:
                 continue
-            body = self.world.model.body(f"fruit/{f.name}").id
-            out.append(dataclasses.replace(f, pos=tuple(float(x) for x in self.data.xpos[body])))
+            pos = self.data.xpos[self.world.model.body(f"fruit/{f.name}").id]
+            if self.sway.active and self.data.eq_active[self.sway.eq_ids[k]]:
+                mid, half = self.sway.envelope(k, float(self.data.time), pos)
+                fields = {x.name: getattr(f, x.name) for x in dataclasses.fields(Fruit)}
+                out.append(SwayingFruit(**{**fields, "pos": _vec(mid), "sway": _vec(half)}))
+            else:
+                out.append(dataclasses.replace(f, pos=_vec(pos)))
         return out
 
     def _event(self, text: str, level: str = "INFO") -> None:
@@ -420,3 +426,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         self._still_in_bin()
         self._event("episode end")
         return self.outcomes
+
+
+def _vec(x: np.ndarray) -> tuple[float, float, float]:
+    return (float(x[0]), float(x[1]), float(x[2]))

@@ -35,6 +35,14 @@ class SwayDriver:
         s = np.sin(self.omega * t + self.phase) - np.sin(self.phase)
         return self.amplitude * s[:, None] * self.direction
 
+    def envelope(self, k: int, t: float, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fruit k's sway envelope, the fruit at `pos` at time t: the middle of the line its
+        centre sweeps, and half that line as a vector (the anchor's swing, which the weld
+        carries the fruit along)."""
+        along = self.amplitude * self.direction[k]
+        swing = np.sin(self.omega[k] * t + self.phase[k])
+        return np.asarray(pos, dtype=float) - swing * along, along
+
     def update(self, data: mujoco.MjData) -> None:
         if self.active:
             self.model.eq_data[self.eq_ids, 0:3] = self.anchor0 + self.offset(data.time)

@@ -168,3 +168,30 @@ def test_a_stance_between_a_tree_and_a_fallen_fruit_can_still_drive_away(robot):
     full = np.tile(q, (len(plan.waypoints), 1))
     full[:, :3] = plan.waypoints
     assert checker.edges_valid(full[:-1], full[1:], 0.005).all()
+
+
+def test_a_base_walled_in_by_a_fallen_fruits_disc_drives_out_past_the_fruit(robot):
+    """Orchard seed 10717 at sway 0.04: a fruit let go at the retreat rolled to 0.57 m of the
+    base, which stood between two trees; the fruit's disc on the grid (the footprint's circle)
+    closed the only way out, and every drive failed "the goal is not reachable from the
+    start" (7 fruit called unreachable). The chassis box passes the fruit: the grid without
+    the disc finds the way, and the whole-body check (the fruit in it) vouches for it."""
+    scene = generators.generate("orchard", 10717)
+    planner = PickPlanner(robot, scene, "de-astar", 10717)
+    picked = {"apple_1_2_0", "apple_1_0_0", "apple_1_1_1", "apple_1_0_1", "apple_0_0_0",
+              "apple_1_3_0", "apple_1_1_0", "apple_1_3_1", "apple_1_2_1"}  # fmt: skip
+    fallen = Fruit("fallen", (4.2254, 4.0153, 0.0423), 0.0425, (4.2254, 4.0153, 0.5), 10.0)
+    hanging = [*(f for f in scene.fruit if f.name not in picked), fallen]
+    checker = planner.whole_body_checker(hanging, None)
+    q = robot.configuration(4.093, 3.46, -0.171)
+    assert checker.valid(q[None])[0]
+    goal = np.array([3.64, 0.84, -2.44])  # the other row
+    walled = planner.base._plan(q, goal, checker, True)
+    assert not walled.solved and "not reachable from the start" in walled.reason
+    plan = planner.base.plan(q, goal, checker)
+    assert plan.solved, plan.reason
+    full = np.tile(q, (len(plan.waypoints), 1))
+    full[:, :3] = plan.waypoints
+    assert checker.edges_valid(full[:-1], full[1:], 0.005).all()
+    gap = np.linalg.norm(plan.waypoints[:, :2] - np.array(fallen.pos[:2]), axis=1).min()
+    assert gap < parts.footprint_radius()  # it went past the fruit, inside the disc
