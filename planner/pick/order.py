@@ -206,9 +206,11 @@ ORDERS: dict[str, Callable[..., np.ndarray]] = {
 }
 """Each (start, cost, seed) -> order; infinite costs count as UNREACHABLE_S."""
 DEFAULT_ORDER = "exact"
-"""Measured best (scripts/bench_throughput.py, orchard seeds 7100-7119, paired): episode time
--13.7% against nearest-first (worst seed -2.2%, shorter on 20 of 20), two-opt -11.7% and de
--12.0% (each longer than nearest-first on 1 seed)."""
+"""Measured best (scripts/bench_throughput.py, paired): orchard seeds 7100-7119 with an earlier
+picksim, episode time -13.7% against nearest-first (worst seed -2.2%, shorter on 20 of
+20), two-opt -11.7% and de -12.0% (each longer than nearest-first on 1 seed); seeds
+10000:10050 with the motions at the robot's speed (dd5e921), -6.5% against nearest (longer on
+17 of 50 seeds, the worst by 16.8%) and -6.8% against nearest-each."""
 NEAREST = "nearest"
 """In an episode, "nearest" is the classic greedy baseline with no plan: each time, the fruit
 nearest to the base in the plane (`PickEpisode.next_fruit`), picked from where the base
