@@ -1,13 +1,17 @@
 """Shared fixtures: the robot is built once per test session (it reads the UR5 from disk)."""
 
+import atexit
 import os
+import shutil
 import tempfile
 
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 # Sphere models fitted for robot files go to a folder of this run, never the user's cache.
+# Removed when the run ends: every run used to leave one in /tmp.
 os.environ["PICKSIM_CACHE"] = tempfile.mkdtemp(prefix="picksim-test-cache-")
+atexit.register(shutil.rmtree, os.environ["PICKSIM_CACHE"], ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
