@@ -51,6 +51,12 @@ def executed(traj: Trajectory, duration_s: float) -> np.ndarray:
     return traj.positions[: int(np.searchsorted(traj.times, duration_s, "right")) + 1]
 
 
+def backs_out(stopped_by: str) -> bool:
+    """Whether a motion's stop is one the arm backs out of: an unexpected contact, or the
+    tracking error leaving its tube (`GuardedMotion.guard`)."""
+    return stopped_by.startswith(("contact:", "tracking:"))
+
+
 class GuardedMotion:
     """The motions of one episode's robot (see the module docstring); `others()` gives the
     fruit that are obstacles now, `event(text, level)` logs to the recording."""
@@ -80,9 +86,11 @@ class GuardedMotion:
         self.tracking_error_max = 0.0
 
     def guard(self, extra=None):
-        """A stop test for one motion: the first unexpected robot contact (MuJoCo's) ends it,
-        unless the motion started in contact (an escape must be allowed to move); `extra()` may
-        give another reason to stop."""
+        """A stop test for one motion: the first unexpected robot contact (MuJoCo's) ends it
+        ("contact: ..."), and so does a tracking error past TRACKING_TUBE_RAD ("tracking:
+        ...": the robot left the checked path), unless the motion started in contact (an
+        escape must be allowed to move); `extra()` may give another reason to stop. Both
+        stops are backed out of (`backs_out`)."""
         armed = self.contacts.last_hit is None
         adr = self.world.qpos_adr
 
@@ -92,7 +100,7 @@ class GuardedMotion:
                 return f"contact: {mine} touched {other}"
             err = float(np.max(np.abs(self.data.qpos[adr] - self.exec.target)))
             if armed and err > TRACKING_TUBE_RAD:
-                return f"contact: tracking error {err:.3f} rad, the robot left the checked path"
+                return f"tracking: error {err:.3f} rad, the robot left the checked path"
             return extra() if extra is not None else ""
 
         return stop
@@ -110,7 +118,8 @@ class GuardedMotion:
         return res.duration_s
 
     def back_out(self, samples: np.ndarray, why: str, outcome: FruitOutcome) -> None:
-        """After an unexpected contact: the motion stopped; go back the way it came."""
+        """After an unexpected contact or a tracking stop (`backs_out`): the motion stopped;
+        go back the way it came."""
         self.contact_stops += 1
         self.event(f"{outcome.name}: {why}; backing out along the executed path", "WARN")
         outcome.arm_time_s += self.retrace(samples)

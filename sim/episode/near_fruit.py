@@ -27,6 +27,7 @@ from picksim.sim.episode.approach import (
     path_samples,
 )
 from picksim.sim.episode.fruit_outcome import FruitOutcome
+from picksim.sim.episode.guarded_motion import backs_out
 
 PULL_DISTANCE_M = 0.12
 RETREAT_SAMPLES = 16
@@ -145,7 +146,7 @@ class NearFruitMotions:
         the reason the approach ends there ("" when it completed)."""
         self.replans += res.replans
         out.replans += res.replans
-        if res.stopped_by.startswith("contact"):
+        if backs_out(res.stopped_by):
             self.motion.back_out(res.executed, f"approach: {res.stopped_by}", out)
             return f"approach: stopped, {res.stopped_by}"
         history = self.motion.arm_history

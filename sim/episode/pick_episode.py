@@ -29,7 +29,7 @@ from picksim.sim.episode.drive_stage import DriveStage
 from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
 from picksim.sim.episode.fruit_outcome import FruitOutcome
-from picksim.sim.episode.guarded_motion import GuardedMotion
+from picksim.sim.episode.guarded_motion import GuardedMotion, backs_out
 from picksim.sim.episode.near_fruit import PULL_DISTANCE_M, NearFruitMotions
 from picksim.sim.episode.stem_monitor import StemMonitor
 from picksim.sim.episode.sway import SwayDriver
@@ -206,7 +206,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
             stop=lambda: "detached" if self.stems.detached_at else "",
         )
         out.peak_stem_force_n = self.stems.peak_force_n
-        if pulled.stopped_by.startswith("contact"):
+        if backs_out(pulled.stopped_by):
             self._release(fruit)
             self.motion.back_out(pulled.executed, f"pull: {pulled.stopped_by}", out)
             return self._fail(out, f"pull: stopped, {pulled.stopped_by}")

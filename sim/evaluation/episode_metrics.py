@@ -14,7 +14,8 @@
 - `robot_obstacle_contacts`: simulation steps in which the robot touched anything but the target
                        fruit (MuJoCo contacts, the ground truth), `max_penetration_m` the deepest;
 - `tracking_error_max_rad`: largest |q - q_des| of any moving joint while following a plan;
-- `contact_stops`      motions stopped at their first unexpected contact (then backed out);
+- `contact_stops`      motions stopped at their first unexpected contact, or where the robot
+                       left its tracking tube (then backed out);
 - `escapes`            executed motions retraced because the arm could not plan its way home;
 - `base_drives`        base drives executed (a fruit picked from the stance of the one before
                        needs none);
