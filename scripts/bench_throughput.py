@@ -148,7 +148,7 @@ def main() -> None:
             _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["steps"] for s in range(a, b)]),
         ]
         print("| " + " | ".join(cells) + " |")
-    for base in (b for b in BASELINES if b in args.orders):
+    for base in (name for name in BASELINES if name in args.orders):
         print(f"\nepisode time against {BASELINES[base]}, same seeds (target: >= 25% shorter)\n")
         print("| order | mean cut | worst seed's cut | seeds shorter / longer | the cut if it "
               "spent 0 s but its arm's: mean (worst seed) |\n|---|---|---|---|---|")  # fmt: skip

@@ -155,8 +155,7 @@ class BasePlanner:
         too, as discs grown like the trees' cells: the search goes round them instead of the
         exact check refusing every path that passes one. (Fruit still hanging low are left to
         the exact check: they hang under the canopy, where stances stand close.)"""
-        low = getattr(getattr(checker, "footprint", None), "low_fruit", ())
-        low = [(np.array(f.pos[:2]), f.radius) for f in low if f.pos[2] - f.radius < FALLEN_Z_M]
+        low = [(np.array(f.pos[:2]), f.radius) for f in _fallen(checker)]
         if not low:
             return self.grid
         g = self.grid
@@ -251,15 +250,11 @@ class BasePlanner:
         trees, and every drive from there failed "the goal is not reachable from the start":
         7 fruit called unreachable)."""
         res = self._plan(q, goal, checker, True)
-        if not res.solved and self._has_fallen(checker):
+        if not res.solved and _fallen(checker):
             past = self._plan(q, goal, checker, False)
             if past.solved:
                 return past
         return res
-
-    def _has_fallen(self, checker: ValidityChecker) -> bool:
-        low = getattr(getattr(checker, "footprint", None), "low_fruit", ())
-        return any(f.pos[2] - f.radius < FALLEN_Z_M for f in low)
 
     def _plan(self, q: np.ndarray, goal: np.ndarray, checker: ValidityChecker,
               round_fallen: bool) -> PlanResult:  # fmt: skip
@@ -316,6 +311,12 @@ class BasePlanner:
         stats.lengths["shortcut"] = path_length(xy)
         stats.seconds["check"] = time.perf_counter() - t0 - sum(stats.seconds.values())
         return PlanResult(Status.SOLVED, full[:, :3], "", stats, planner=f"base-{self.variant}")
+
+
+def _fallen(checker: ValidityChecker) -> list:
+    """The fruit lying on the floor among the checker's footprint's low fruit."""
+    low = getattr(getattr(checker, "footprint", None), "low_fruit", ())
+    return [f for f in low if f.pos[2] - f.radius < FALLEN_Z_M]
 
 
 def _blocked_along(grid: OccupancyGrid, a: np.ndarray, b: np.ndarray, keep: set) -> OccupancyGrid:

@@ -125,8 +125,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
             pos = self.data.xpos[self.world.model.body(f"fruit/{f.name}").id]
             if self.sway.active and self.data.eq_active[self.sway.eq_ids[k]]:
                 mid, half = self.sway.envelope(k, float(self.data.time), pos)
-                fields = {x.name: getattr(f, x.name) for x in dataclasses.fields(Fruit)}
-                out.append(SwayingFruit(**{**fields, "pos": _vec(mid), "sway": _vec(half)}))
+                out.append(SwayingFruit(**{**vars(f), "pos": _vec(mid), "sway": _vec(half)}))
             else:
                 out.append(dataclasses.replace(f, pos=_vec(pos)))
         return out
