@@ -99,6 +99,20 @@ class Trajectory:
         qd = (1 - w) * self.velocities[k] + w * self.velocities[k + 1]
         return q, qd
 
+    def at_times(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`at` for every time of `ts` (N,) at once: positions and velocities (N, dof), the
+        same numbers `at` gives one by one (the executor samples a whole motion before it
+        steps it)."""
+        t = np.clip(np.asarray(ts, dtype=float), 0.0, self.duration)
+        if len(self.times) == 1:
+            return (np.repeat(self.positions[:1], len(t), axis=0),
+                    np.repeat(self.velocities[:1], len(t), axis=0))  # fmt: skip
+        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        w = ((t - self.times[k]) / (self.times[k + 1] - self.times[k]))[:, None]
+        q = (1 - w) * self.positions[k] + w * self.positions[k + 1]
+        qd = (1 - w) * self.velocities[k] + w * self.velocities[k + 1]
+        return q, qd
+
 
 def _densify(waypoints: np.ndarray, spacing: float) -> np.ndarray:
     out = [waypoints[0]]

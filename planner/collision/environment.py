@@ -73,16 +73,37 @@ def _packed(p: Primitive) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     return KIND_CODES[p.shape], pos, quat_to_matrix(p.quat), padded
 
 
+_ROWS: dict[int, tuple[Primitive, np.ndarray]] = {}
+"""id(primitive) -> (the primitive, its packed row): hashing a frozen dataclass hashes every
+field again, and the pick planner packs the same static obstacles for every checker it
+builds. The primitive is held, so its id is not reused while the row is cached."""
+_ROWS_SIZE = 1 << 16
+
+
+def _row(p: Primitive) -> np.ndarray:
+    """One primitive as 16 floats: kind, position (3), rotation (9, row-major), sizes (3)."""
+    try:
+        kind, pos, rot, size = _packed(p)
+    except TypeError:  # unhashable fields (e.g. lists from hand-made primitives)
+        kind, pos, rot, size = _packed.__wrapped__(p)
+    row = np.concatenate([[float(kind)], pos, rot.ravel(), size])
+    if len(_ROWS) >= _ROWS_SIZE:
+        _ROWS.clear()
+    _ROWS[id(p)] = (p, row)
+    return row
+
+
 def environment_from_primitives(primitives: Sequence[Primitive]) -> Environment:
     """Pack primitives; raises ValueError naming the first malformed one."""
     n = len(primitives)
-    kinds, positions = np.zeros(n, np.int64), np.zeros((n, 3))
-    rotations, sizes = np.zeros((n, 3, 3)), np.zeros((n, 3))
-    for i, p in enumerate(primitives):
-        try:
-            kinds[i], positions[i], rotations[i], sizes[i] = _packed(p)
-        except TypeError:  # unhashable fields (e.g. lists from hand-made primitives)
-            kinds[i], positions[i], rotations[i], sizes[i] = _packed.__wrapped__(p)
+    get = _ROWS.get
+    rows = [hit[1] if (hit := get(id(p))) is not None and hit[0] is p else _row(p)
+            for p in primitives]  # fmt: skip
+    rows = np.array(rows).reshape(n, 16)
+    kinds = rows[:, 0].astype(np.int64)
+    positions = rows[:, 1:4].copy()
+    rotations = rows[:, 4:13].reshape(n, 3, 3).copy()
+    sizes = rows[:, 13:16].copy()
     reaches = np.where(kinds == BOX, np.linalg.norm(sizes, axis=1), sizes[:, 0])
     reaches = np.where(kinds == CAPSULE, sizes[:, 0] + sizes[:, 1], reaches)
     reaches = np.where(kinds == CYLINDER, np.hypot(sizes[:, 0], sizes[:, 1]), reaches)

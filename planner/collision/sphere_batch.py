@@ -7,8 +7,6 @@ is packed; their clearance is stored with it and every configuration inherits it
 
 from __future__ import annotations
 
-from collections.abc import Collection
-
 import numba as nb
 import numpy as np
 
@@ -208,26 +206,50 @@ def _static_joints(chain: Chain) -> np.ndarray:
     return static
 
 
-def _fixed_clearance(
-    chain: Chain,
-    spheres: Spheres,
-    static: np.ndarray,
-    excluded: Collection[frozenset[str]],
-    env: Environment,
-    margin: float,
-) -> float:
-    """The clearance of the spheres that never move, to the obstacles and to each other,
-    computed once here so that the kernels skip it for every configuration."""
-    keep = static[spheres.joint]
-    fixed = Spheres(spheres.link_names, *(a[keep] for a in (spheres.link, spheres.joint)),
-                    spheres.centers[keep], spheres.radii[keep])  # fmt: skip
-    groups = group_spheres(fixed, self_pairs(fixed, excluded))
-    floats, ints = _pack(chain, groups, env, margin, np.inf)
+def _fixed_clearance(chain: Chain, fixed: SphereGroups, env: Environment, margin: float) -> float:
+    """The clearance of the spheres that never move (`fixed`: grouped, `_robot_parts`), to the
+    obstacles and to each other, computed once here so that the kernels skip it for every
+    configuration."""
+    floats, ints = _pack(chain, fixed, env, margin, np.inf)
     out = np.empty(1)
     distances(
         np.clip(np.zeros((1, chain.dof)), chain.lower, chain.upper), floats, ints, np.inf, out
     )
     return float(out[0])
+
+
+_PARTS: dict[tuple, tuple[np.ndarray, SphereGroups, SphereGroups]] = {}
+_PARTS_SIZE = 256
+
+
+def _robot_parts(robot: SphereRobot) -> tuple[np.ndarray, SphereGroups, SphereGroups]:
+    """(static joints, the groups of the spheres checked per configuration, the groups of the
+    spheres that never move): what `pack_model` needs of the robot alone, not of the world.
+    Memoised by content (the pick planner packs the same robot at every base pose it tries:
+    grouping was half the cost of a checker): the key holds every array the parts are made
+    of, so a hit is the same input."""
+    chain, spheres = robot.chain, robot.spheres
+    key = (
+        spheres.link_names,
+        *(a.tobytes() for a in (spheres.link, spheres.joint, spheres.centers, spheres.radii)),
+        chain.parents.tobytes(),
+        chain.q_index.tobytes(),
+        robot.excluded,
+    )
+    hit = _PARTS.get(key)
+    if hit is None:
+        static = _static_joints(chain)
+        pairs = self_pairs(spheres, robot.excluded)
+        moving = ~(static[spheres.joint[pairs[:, 0]]] & static[spheres.joint[pairs[:, 1]]])
+        groups = group_spheres(spheres, pairs[moving], static)
+        keep = static[spheres.joint]
+        fixed = Spheres(spheres.link_names, *(a[keep] for a in (spheres.link, spheres.joint)),
+                        spheres.centers[keep], spheres.radii[keep])  # fmt: skip
+        hit = static, groups, group_spheres(fixed, self_pairs(fixed, robot.excluded))
+        if len(_PARTS) >= _PARTS_SIZE:
+            _PARTS.pop(next(iter(_PARTS)))
+        _PARTS[key] = hit
+    return hit
 
 
 def _reachable(
@@ -269,10 +291,7 @@ def pack_model(
     """Groups, the obstacles the moving spheres can reach, and the two flat arrays the kernels
     take, for `robot` among `env`'s obstacles."""
     chain, spheres = robot.chain, robot.spheres
-    static = _static_joints(chain)
-    pairs = self_pairs(spheres, robot.excluded)
-    moving = ~(static[spheres.joint[pairs[:, 0]]] & static[spheres.joint[pairs[:, 1]]])
-    groups = group_spheres(spheres, pairs[moving], static)
-    fixed = _fixed_clearance(chain, spheres, static, robot.excluded, env, margin)
+    static, groups, fixed_groups = _robot_parts(robot)
+    fixed = _fixed_clearance(chain, fixed_groups, env, margin)
     near = env.subset(_reachable(chain, spheres, static, env, margin))
     return groups, near, *_pack(chain, groups, near, margin, fixed)

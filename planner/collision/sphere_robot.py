@@ -125,11 +125,30 @@ def sphere_robot_from_links(
 ) -> SphereRobot:
     """A Pinocchio model with spheres given per link; excluded = `disabled_pairs` and every
     parent/child pair of sphere-carrying links. Inactive joints stay at `fixed_q` (nq,)."""
-    spheres = spheres_from_links(model, links)
+    spheres, adjacent = _link_spheres(model, links)
     chain = chain_from_model(model, active_joint_names(model, active_joints), fixed_q)
-    adjacent = adjacent_links(model, spheres.link_names)
     excluded = frozenset(frozenset(p) for p in (*disabled_pairs, *adjacent))
     return SphereRobot(model, chain, spheres, excluded)
+
+
+_LINK_SPHERES: dict[tuple, tuple[Spheres, list[tuple[str, str]]]] = {}
+_LINK_SPHERES_SIZE = 256
+
+
+def _link_spheres(model: pin.Model, links: LinkSpheres) -> tuple[Spheres, list[tuple[str, str]]]:
+    """`spheres_from_links` and the `adjacent_links` of its links, memoised by the model and
+    the links' content (the pick planner builds checkers of the same few sphere sets at every
+    base pose it tries)."""
+    table = [(k, np.asarray(c, float), np.asarray(r, float)) for k, (c, r) in links.items()]
+    key = (model, *((k, c.shape, c.tobytes(), r.shape, r.tobytes()) for k, c, r in table))
+    hit = _LINK_SPHERES.get(key)
+    if hit is None:
+        spheres = spheres_from_links(model, links)
+        hit = spheres, adjacent_links(model, spheres.link_names)
+        if len(_LINK_SPHERES) >= _LINK_SPHERES_SIZE:
+            _LINK_SPHERES.pop(next(iter(_LINK_SPHERES)))
+        _LINK_SPHERES[key] = hit
+    return hit
 
 
 def link_table(sphere_model: SphereModel | LinkSpheres) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -100,13 +100,14 @@ class Executor:
         t0 = self.data.time
         worst = 0.0
         n = int(np.ceil(traj.duration / dt))
-        for k in range(n + int(settle_s / dt)):
-            t = (k + 1) * dt
+        steps = n + int(settle_s / dt)
+        q_path, qd_path = traj.at_times((np.arange(steps) + 1) * dt)
+        for k in range(steps):
             q_des = self.target.copy()
             qd_des = np.zeros_like(q_des)
-            q_des[joints], qd = traj.at(t)
+            q_des[joints] = q_path[k]
             if k < n:
-                qd_des[joints] = qd
+                qd_des[joints] = qd_path[k]
             self.command(q_des, qd_des)
             self.step()
             if k < n:

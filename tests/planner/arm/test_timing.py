@@ -122,6 +122,19 @@ def test_single_waypoint_holds():
     np.testing.assert_allclose(q, [0.1, 0.2, 0.3]) and np.testing.assert_allclose(qd, 0.0)
 
 
+def test_at_times_is_at_at_every_time():
+    """The executor samples a whole motion at once: the same numbers as `at`, one by one,
+    past both ends too (held), and for a single waypoint."""
+    rng = np.random.default_rng(2)
+    for wp in (np.cumsum(rng.normal(0, 0.5, (4, 3)), axis=0), np.array([[0.1, 0.2, 0.3]])):
+        traj = time_parametrize(wp, V, A)
+        ts = (np.arange(int(np.ceil(traj.duration / 0.004)) + 40) + 1) * 0.004 - 0.02
+        q, qd = traj.at_times(ts)
+        for k, t in enumerate(ts):
+            qk, qdk = traj.at(t)
+            assert np.array_equal(q[k], qk) and np.array_equal(qd[k], qdk)
+
+
 def test_sampling_interpolates():
     traj = time_parametrize(np.array([[0.0, 0, 0], [1.0, 0, 0]]), V, A)
     q, _ = traj.at(traj.duration / 2)

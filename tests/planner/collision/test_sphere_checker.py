@@ -199,6 +199,42 @@ def test_picksim_robot_agrees_with_coal_whole_body_and_arm_only(robot):
     np.testing.assert_allclose(ours.clearance(free), reference.clearance(free), atol=1e-9)
 
 
+def test_memoised_robot_parts_pack_what_a_fresh_build_packs(robot):
+    """Checkers of one sphere set at other base poses reuse its grouping (memoised by
+    content): the packed arrays equal a build from an empty memo, and the verdicts agree
+    with coal at a pose the memo never saw."""
+    from picksim.planner.collision import sphere_batch, sphere_robot
+
+    arm = np.arange(robot.nq)[robot.arm_slice]
+    rng = np.random.default_rng(8)
+    qs = rng.uniform(robot.limits.lower, robot.limits.upper, (600, robot.nq))[:, 3:]
+    for x, y, yaw in ((0.3, -0.2, 0.5), (-0.1, 0.4, -1.2)):
+        base_q = robot.configuration(x, y, yaw)
+        warm = SphereChecker.from_robot(robot, TOY_SPHERES, AROUND, arm, base_q)
+        sphere_batch._PARTS.clear()
+        sphere_robot._LINK_SPHERES.clear()
+        cold = SphereChecker.from_robot(robot, TOY_SPHERES, AROUND, arm, base_q)
+        np.testing.assert_array_equal(warm._floats, cold._floats)
+        np.testing.assert_array_equal(warm._ints, cold._ints)
+    reference = CoalChecker.from_robot(robot, TOY_SPHERES, AROUND, active_joints=arm, base_q=base_q)
+    np.testing.assert_array_equal(warm.valid(qs), reference.valid(qs))
+
+
+def test_environment_packing_is_each_primitives_own():
+    """Packing a list of primitives (rows cached by identity) gives each primitive's own
+    arrays, hashable or not, in order, a primitive asked for twice included."""
+    from picksim.planner.collision.environment import _packed, environment_from_primitives
+
+    prims = [*AROUND, Primitive("l", "box", [0.1, 0.2, 0.3], [1.0, 2.0, 3.0]), AROUND[0]]
+    env = environment_from_primitives(prims)
+    for i, p in enumerate(prims):
+        kind, pos, rot, size = _packed.__wrapped__(p)
+        assert env.kinds[i] == kind and env.names[i] == p.name
+        np.testing.assert_array_equal(env.positions[i], pos)
+        np.testing.assert_array_equal(env.rotations[i], rot)
+        np.testing.assert_array_equal(env.sizes[i], size)
+
+
 def test_picksim_sphere_model_errors(robot):
     with pytest.raises(ValueError, match="hand"):
         SphereChecker.from_robot(robot, {"hand": (np.zeros((1, 3)), np.ones(1))})
