@@ -112,6 +112,12 @@ class IKSolver:
         """Task error e, task Jacobian J (world-aligned at the TCP) and angle error."""
         return self._task(q, _Goal.of(target))
 
+    def residual(self, target: IKTarget, q: np.ndarray) -> float:
+        """What `solve` accepts a solution by, at q: the norm of the task error (position in
+        m and angle in rad, stacked)."""
+        e, _, _ = self._task(np.asarray(q, dtype=float), _Goal.of(target))
+        return math.sqrt(float(e @ e))
+
     def _task(self, q: np.ndarray, goal: _Goal) -> tuple[np.ndarray, np.ndarray, float]:
         model, data, fid = self.robot.model, self.data, self.robot.tcp_frame_id
         pin.computeJointJacobians(model, data, q)

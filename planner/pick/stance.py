@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
+from picksim.planner.pick.batch_ik import solve_axis
 from picksim.planner.pick.cartesian import cartesian_line
 from picksim.robots.ik import IKSolver, IKTarget
 from picksim.robots.robot import Robot
@@ -138,8 +139,8 @@ def find_stay_stance(
                 seed = base_q.copy()
                 seed[robot.arm_slice] = arm_seed
                 seed[robot.arm_slice.start] += bearing0 - base_q[2]  # shoulder toward the fruit
-                res = solver.solve(IKTarget(pre, axis=axis), seed, mode="arm", rng=rng,
-                                   n_seeds=1)  # fmt: skip
+                res = solve_axis(solver, IKTarget(pre, axis=axis), seed, mode="arm", rng=rng,
+                                 n_seeds=1)  # fmt: skip
                 if not res.ok:
                     ik_failures += 1
                     reason = f"no IK solution for the pre-grasp ({res.reason})"
@@ -283,8 +284,8 @@ def find_stance(
         pre, contact = pregrasp_and_contact(fruit_pos, fruit_radius, axis)
         for arm_seed in arm_seeds(robot):
             seed = robot.configuration(xy[0], xy[1], bearing, arm_seed)
-            res = solver.solve(
-                IKTarget(pre, axis=axis), seed, mode="whole-body", rng=rng, n_seeds=2
+            res = solve_axis(
+                solver, IKTarget(pre, axis=axis), seed, mode="whole-body", rng=rng, n_seeds=2
             )
             if not res.ok:
                 ik_failures += 1
