@@ -14,7 +14,9 @@ issue's targets are printed beside the figures they judge, then the reasons of e
 not picked.
 
 The raw `mj_step` time: the seed's world, the robot holding its start pose, 2000 steps timed,
-per step, times the episode's simulated steps (the issue's measure). An episode's own steps
+per step, times the episode's simulated steps (the issue's measure); the fruit hanging still
+then sleep (`sim.world.SLEEP`), and the same raw time with sleeping off (every fruit simulated,
+the issue's measure when it was filed) is printed beside it. An episode's own steps
 cost more than that (by its end 16 fruit lie in the bin, ~30 contacts), so the time spent
 inside `mj_step` during the episode is measured too, and wall over it is the overhead factor:
 what planning, Python and recording add to the physics actually run. Run with --workers 1
@@ -39,7 +41,7 @@ import numpy as np
 from picksim.sim import provenance
 from picksim.sim.evaluation.episode_job import process_robot, run_pick
 from picksim.sim.scene_source import resolve_scene
-from picksim.sim.world import build_world
+from picksim.sim.world import SLEEP, build_world
 
 RAW_STEPS = 2000
 BASELINES = {
@@ -49,10 +51,13 @@ BASELINES = {
 """The orders the others are measured against, each in its own table when it is run."""
 
 
-def raw_step_seconds(seed: int) -> tuple[float, float]:
+def raw_step_seconds(seed: int, sleep: bool = True) -> tuple[float, float]:
     """Seconds per `mj_step` of the orchard seed's world, the robot holding its start pose,
-    and the model's time step."""
+    and the model's time step; `sleep=False`: with MuJoCo's sleeping off (every hanging fruit
+    simulated, as the model was before it slept: the issue's measure at ccef6d5)."""
     world = build_world(resolve_scene("orchard", seed), process_robot())
+    if not sleep:
+        world.model.opt.enableflags &= ~SLEEP
     data = world.new_data()
     for _ in range(100):
         mujoco.mj_step(world.model, data)
@@ -82,8 +87,10 @@ def episode(job: tuple[int, str, int | None, bool]) -> dict:
     finally:
         mujoco.mj_step = real_step
     per_step, timestep = raw_step_seconds(seed)
-    raw = per_step * m["sim_time_s"] / timestep
-    return {"seed": seed, "order": order, "m": m, "wall": wall, "raw": raw, "steps": stepped[0]}
+    awake, _ = raw_step_seconds(seed, sleep=False)
+    raw, raw_awake = (x * m["sim_time_s"] / timestep for x in (per_step, awake))
+    return {"seed": seed, "order": order, "m": m, "wall": wall, "raw": raw,
+            "raw_awake": raw_awake, "steps": stepped[0]}  # fmt: skip
 
 
 def _arm_s(m: dict) -> float:
@@ -125,7 +132,8 @@ def main() -> None:
         "order", "episodes", "picked/reachable", "contact episodes", "episode s",
         "cycle s with base (target <= 7.0)", "cycle s arm only (target <= 5.0)",
         "picks/h (target >= 500)", "drives per pick", "arm s / rest s per episode",
-        "wall / raw mj_step (target <= 2)", "wall / the episode's mj_step",
+        "wall / raw mj_step (target <= 2)", "wall / raw mj_step, no fruit asleep",
+        "wall / the episode's mj_step",
     ]  # fmt: skip
     print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
     for o in args.orders:
@@ -145,6 +153,7 @@ def main() -> None:
             f"{np.mean([_arm_s(m) for m in ms]):.1f} / "
             f"{np.mean([m['sim_time_s'] - _arm_s(m) for m in ms]):.1f}",
             _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["raw"] for s in range(a, b)]),
+            _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["raw_awake"] for s in range(a, b)]),
             _mean_worst([by[(s, o)]["wall"] / by[(s, o)]["steps"] for s in range(a, b)]),
         ]
         print("| " + " | ".join(cells) + " |")
@@ -175,11 +184,12 @@ def main() -> None:
         )
         print(f"{o}: " + ("; ".join(f"{n} x {why}" for why, n in reasons.most_common()) or "none"))
     print("\nper episode: seed order picked/reachable sim_s wall_s raw_mj_step_s "
-          "episode_mj_step_s")  # fmt: skip
+          "raw_mj_step_awake_s episode_mj_step_s")  # fmt: skip
     for r in rows:
         m = r["m"]
         print(f"{r['seed']} {r['order']} {m['fruits_picked']}/{m['fruits_reachable']} "
-              f"{m['sim_time_s']:.1f} {r['wall']:.1f} {r['raw']:.1f} {r['steps']:.1f}")  # fmt: skip
+              f"{m['sim_time_s']:.1f} {r['wall']:.1f} {r['raw']:.1f} {r['raw_awake']:.1f} "
+              f"{r['steps']:.1f}")  # fmt: skip
 
 
 if __name__ == "__main__":

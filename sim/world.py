@@ -15,6 +15,14 @@ from picksim.scenes.mujoco_bodies import add_scene_to_spec
 
 TIMESTEP_S = 0.004
 """implicitfast is stable at 2-5 ms with the position servos (DESIGN.md)."""
+SLEEP = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+"""MuJoCo's sleeping: a tree at rest (below `opt.sleep_tolerance` for mjMINAWAKE steps) is not
+simulated until something awake touches it or an equality ties it to an awake tree (the
+suction weld). The fruit hanging still on their stems were most of a step's cost: 85 us a step
+of the orchard at its start, 17 us with them asleep (seed 10003, this machine). The robot
+(actuated) never sleeps; a fruit in its bin touches it and stays awake. Swaying fruit are
+moved through their stems' anchors, which does not wake them: a swaying episode turns
+sleeping off (`PickEpisode`)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +76,7 @@ def build_spec(scene: Scene, robot: Robot) -> mujoco.MjSpec:
     spec.compiler.degree = False
     spec.option.timestep = TIMESTEP_S
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.enableflags |= SLEEP
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
     add_scene_to_spec(spec, scene)

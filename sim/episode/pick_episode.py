@@ -23,7 +23,7 @@ from picksim.sim.episode.approach import (
     PULL_SPEED_MPS,
     line_duration,
 )
-from picksim.sim.episode.bin_drops import RELEASE_WAIT_S, BinDrops
+from picksim.sim.episode.bin_drops import BIN_CONDIM, RELEASE_WAIT_S, BinDrops
 from picksim.sim.episode.contact_monitor import ContactMonitor
 from picksim.sim.episode.drive_stage import DriveStage
 from picksim.sim.episode.equality import activate_weld_here
@@ -34,7 +34,7 @@ from picksim.sim.episode.near_fruit import PULL_DISTANCE_M, NearFruitMotions
 from picksim.sim.episode.stem_monitor import StemMonitor
 from picksim.sim.episode.sway import SwayDriver
 from picksim.sim.recording.recording import EpisodeRecorder
-from picksim.sim.world import World
+from picksim.sim.world import SLEEP, World
 
 RETRY_STAGES = ("stance", "base", "pregrasp")
 """A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
@@ -73,6 +73,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         self.sway = SwayDriver(world, sway_m, np.random.default_rng([seed, 1]))
         if self.sway.active:
             self.exec.hooks.append(self.sway.update)
+            world.model.opt.enableflags &= ~SLEEP  # a moved anchor does not wake its fruit
         self.planner = PickPlanner(self.robot, world.scene, planner, seed, planner_options)
         self.in_bin: set[str] = set()
         self._remaining: list[Fruit] = []  # the fruit not tried yet (`_next_from_here`)
@@ -244,6 +245,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         if inside:
             self.contacts.add_payload(fruit_geom)
             self.in_bin.add(fruit.name)
+            self.world.model.geom_condim[fruit_geom] = BIN_CONDIM
         if not inside:
             body = self.world.model.body(f"fruit/{fruit.name}").id
             self._event(f"{fruit.name}: released at {np.round(self.data.xpos[body], 3).tolist()}")
