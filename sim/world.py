@@ -20,9 +20,12 @@ SLEEP = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
 simulated until something awake touches it or an equality ties it to an awake tree (the
 suction weld). The fruit hanging still on their stems were most of a step's cost: 85 us a step
 of the orchard at its start, 17 us with them asleep (seed 10003, this machine). The robot
-(actuated) never sleeps; a fruit in its bin touches it and stays awake. Swaying fruit are
-moved through their stems' anchors, which does not wake them: a swaying episode turns
-sleeping off (`PickEpisode`)."""
+(actuated) never sleeps; a fruit in its bin touches it and stays awake: the pile's contacts
+are then most of a late step's cost (290 us a step over the last 30% of orchard 10041; 201
+with the pile at condim 3, sliding friction only: not done, since the robot's motions changed
+with it and, under sway, its outcomes: orchard 10508 at sway 0.02 lost a fruit to the
+tracking tube). Swaying fruit are moved through their stems' anchors, which does not wake
+them: a swaying episode turns sleeping off (`PickEpisode`)."""
 
 
 @dataclass(frozen=True)

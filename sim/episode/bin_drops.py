@@ -19,14 +19,6 @@ FALL_CHECK_S = 0.02
 """A released fruit found inside the bin's volume at two such checks in a row has fallen in:
 the arm moves on (it used to wait RELEASE_WAIT_S every time). Where it comes to rest is
 judged at the end of the episode (`_still_in_bin`)."""
-BIN_CONDIM = 3
-"""A fruit in the bin touches the others with sliding friction only (it hung and fell with
-torsional and rolling friction too, condim 6, so that a fruit dropped on the floor comes to
-rest): the bin's walls stop it rolling, and the pile's contacts were most of a late step's
-cost, as the robot carries it (orchard 10041: 296 constraint rows over the last 30% of the
-episode, 121 with the pile at condim 3; median step 290 -> 201 us), and a pile at condim 3
-rolls apart where one at condim 6 balanced into a tower over the rim (tests/sim/episode/
-test_bin_fill.py). The pile touches the awake robot, so it never sleeps (`sim.world.SLEEP`)."""
 DROP_TRIES = 2
 """Drop configurations tried from each start (where the pull ended, then home)."""
 DROP_BASES_TRIED = 4

@@ -23,7 +23,7 @@ from picksim.sim.episode.approach import (
     PULL_SPEED_MPS,
     line_duration,
 )
-from picksim.sim.episode.bin_drops import BIN_CONDIM, RELEASE_WAIT_S, BinDrops
+from picksim.sim.episode.bin_drops import RELEASE_WAIT_S, BinDrops
 from picksim.sim.episode.contact_monitor import ContactMonitor
 from picksim.sim.episode.drive_stage import DriveStage
 from picksim.sim.episode.equality import activate_weld_here
@@ -245,7 +245,6 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         if inside:
             self.contacts.add_payload(fruit_geom)
             self.in_bin.add(fruit.name)
-            self.world.model.geom_condim[fruit_geom] = BIN_CONDIM
         if not inside:
             body = self.world.model.body(f"fruit/{fruit.name}").id
             self._event(f"{fruit.name}: released at {np.round(self.data.xpos[body], 3).tolist()}")

@@ -15,18 +15,15 @@ from picksim.planner.pick.drop import DROP_HEIGHTS_M, BinFruit, drop_spots
 from picksim.planner.pick.reach_oracle import ripe_fruit
 from picksim.robots import parts
 from picksim.scenes.generators import generate
-from picksim.sim.episode.bin_drops import BIN_CONDIM
 from picksim.sim.world import build_world
 
 FALL_S, SETTLE_S = 0.6, 1.5
 
 
-def _fill(robot, seed: int, spot_rule, height: float = DROP_HEIGHTS_M[0],
-          condim: int | None = BIN_CONDIM) -> tuple[int, int]:  # fmt: skip
+def _fill(robot, seed: int, spot_rule, height: float = DROP_HEIGHTS_M[0]) -> tuple[int, int]:
     """Release every ripe fruit of orchard `seed` one by one over the bin (the arm at home, the
     fruit's bottom `height` over the rim, as the drop stage lets go of it) at the spot
-    `spot_rule(fruit, contents)` gives; a fruit that landed touches at `condim` from then on,
-    as in the episode (None: its own, condim 6); (landed, dropped)."""
+    `spot_rule(fruit, contents)` gives; (landed, dropped)."""
     scene = generate("orchard", seed)
     world = build_world(scene, robot)
     model, data = world.model, world.new_data()
@@ -53,8 +50,6 @@ def _fill(robot, seed: int, spot_rule, height: float = DROP_HEIGHTS_M[0],
         if np.all(np.abs(at - np.array(center)) <= np.array(half) + 1e-3):
             contents.append(BinFruit(tuple(at.tolist()), f.radius))
             names.append(f.name)
-            if condim is not None:
-                model.geom_condim[model.geom(f"fruit/{f.name}").id] = condim
         for _ in range(int(SETTLE_S / model.opt.timestep)):  # until the next fruit comes
             mujoco.mj_step(model, data)
     landed = 0
@@ -92,12 +87,8 @@ def test_fruit_dropped_from_the_second_height_all_land_clear_of_the_walls(robot)
     assert _fill(robot, 7113, rule, DROP_HEIGHTS_M[1]) == (16, 16)
 
 
-def test_fruit_dropped_over_the_centre_tower_only_with_rolling_friction(robot):
-    """The reference the spots were measured against: over the centre, fruit that keep their
-    rolling friction in the bin (condim 6) balance into a tower and lose some on seed 1013;
-    at BIN_CONDIM, as the episode has them once in, they roll apart and all land."""
+def test_fruit_dropped_over_the_centre_do_not_all_land(robot):
+    """The reference the spots are measured against: the old rule loses fruit on seed 1013."""
     center, _ = parts.bin_inner_box()
-    rule = lambda f, contents: np.array(center[:2])  # noqa: E731
-    landed, dropped = _fill(robot, 1013, rule, condim=None)
+    landed, dropped = _fill(robot, 1013, lambda f, contents: np.array(center[:2]))
     assert landed < dropped
-    assert _fill(robot, 1013, rule) == (16, 16)

@@ -59,17 +59,6 @@ def test_a_fruit_ends_in_the_bin_without_contacts(small_run):
     assert episode.contacts.total.steps_in_contact == sum(o.contacts for o in episode.outcomes)
 
 
-def test_fruit_in_the_bin_touch_with_sliding_friction_only_the_rest_as_they_hung(small_run):
-    from picksim.sim.episode.bin_drops import BIN_CONDIM
-
-    episode, _ = small_run
-    model = episode.world.model
-    for o in episode.outcomes:
-        condim = model.geom_condim[model.geom(f"fruit/{o.name}").id]
-        assert condim == (BIN_CONDIM if o.name in episode.in_bin else 6), o.name
-    assert episode.in_bin  # the test sees at least one fruit in the bin
-
-
 def test_a_fruit_that_leaves_the_bin_later_is_not_picked(small_run):
     """The verdict is where the fruit lies at the end of the episode (one that bounced or
     was knocked out after its release was counted picked before)."""
