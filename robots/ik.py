@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -195,11 +196,16 @@ class IKSolver:
         rng: np.random.Generator | None = None,
         n_seeds: int = 8,
         tolerance: float = 1e-4,
+        descent: Callable[[np.ndarray, _Goal, np.ndarray], np.ndarray | None] | None = None,
     ) -> IKResult:
         """Solve from `q_seed`, then from up to `n_seeds - 1` random arm seeds drawn with `rng`.
 
         Returns the first solution within `tolerance` (residual = norm of position error in m and
-        angle error in rad), else the best attempt with status NOT_CONVERGED."""
+        angle error in rad), else the best attempt with status NOT_CONVERGED. `descent(q0, goal,
+        active)`, if given, descends in this solver's stead where it can (e.g. the same steps
+        compiled, `planner.pick.batch_ik.compiled_descent`) and returns where it ended, or None
+        to leave that seed to this solver; either way this solver judges the result by its own
+        residual."""
         q_seed = np.asarray(q_seed, dtype=float)
         problem = _validate(self.robot, target, q_seed)
         if mode not in ("arm", "whole-body"):
@@ -219,7 +225,12 @@ class IKSolver:
                 q0 = q0.copy()
                 arm = self.robot.arm_slice
                 q0[arm] = rng.uniform(-SEED_RANGE_RAD, SEED_RANGE_RAD, size=q0[arm].shape)
-            q, err, angle, iters = self._descend(q0, goal, active)
+            q = descent(q0, goal, active) if descent is not None else None
+            if q is None:
+                q, err, angle, iters = self._descend(q0, goal, active)
+            else:
+                e, _, angle = self._task(q, goal)
+                err, iters = math.sqrt(float(e @ e)), 0
             total_iters += iters
             if best is None or err < best[1]:
                 best = (q, err, angle, iters)

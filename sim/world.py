@@ -25,7 +25,7 @@ are then most of a late step's cost (290 us a step over the last 30% of orchard 
 with the pile at condim 3, sliding friction only: not done, since the robot's motions changed
 with it and, under sway, its outcomes: orchard 10508 at sway 0.02 lost a fruit to the
 tracking tube). Swaying fruit are moved through their stems' anchors, which does not wake
-them: a swaying episode turns sleeping off (`PickEpisode`)."""
+them: a swaying episode turns sleeping off (`SwayDriver`)."""
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from picksim.planner.bounded_cache import BoundedCache
 from picksim.planner.collision.environment import Environment
 from picksim.planner.collision.sphere_collision import (
     SphereGroups,
@@ -218,8 +219,7 @@ def _fixed_clearance(chain: Chain, fixed: SphereGroups, env: Environment, margin
     return float(out[0])
 
 
-_PARTS: dict[tuple, tuple[np.ndarray, SphereGroups, SphereGroups]] = {}
-_PARTS_SIZE = 256
+_PARTS: BoundedCache[tuple[np.ndarray, SphereGroups, SphereGroups]] = BoundedCache(256)
 
 
 def _robot_parts(robot: SphereRobot) -> tuple[np.ndarray, SphereGroups, SphereGroups]:
@@ -236,8 +236,8 @@ def _robot_parts(robot: SphereRobot) -> tuple[np.ndarray, SphereGroups, SphereGr
         chain.q_index.tobytes(),
         robot.excluded,
     )
-    hit = _PARTS.get(key)
-    if hit is None:
+
+    def build() -> tuple[np.ndarray, SphereGroups, SphereGroups]:
         static = _static_joints(chain)
         pairs = self_pairs(spheres, robot.excluded)
         moving = ~(static[spheres.joint[pairs[:, 0]]] & static[spheres.joint[pairs[:, 1]]])
@@ -245,11 +245,9 @@ def _robot_parts(robot: SphereRobot) -> tuple[np.ndarray, SphereGroups, SphereGr
         keep = static[spheres.joint]
         fixed = Spheres(spheres.link_names, *(a[keep] for a in (spheres.link, spheres.joint)),
                         spheres.centers[keep], spheres.radii[keep])  # fmt: skip
-        hit = static, groups, group_spheres(fixed, self_pairs(fixed, robot.excluded))
-        if len(_PARTS) >= _PARTS_SIZE:
-            _PARTS.pop(next(iter(_PARTS)))
-        _PARTS[key] = hit
-    return hit
+        return static, groups, group_spheres(fixed, self_pairs(fixed, robot.excluded))
+
+    return _PARTS.get(key, build)
 
 
 def _reachable(

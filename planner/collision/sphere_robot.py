@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from picksim.planner.bounded_cache import BoundedCache
 from picksim.planner.collision.sphere_kinematics import (
     Chain,
     Spheres,
@@ -131,8 +132,7 @@ def sphere_robot_from_links(
     return SphereRobot(model, chain, spheres, excluded)
 
 
-_LINK_SPHERES: dict[tuple, tuple[Spheres, list[tuple[str, str]]]] = {}
-_LINK_SPHERES_SIZE = 256
+_LINK_SPHERES: BoundedCache[tuple[Spheres, list[tuple[str, str]]]] = BoundedCache(256)
 
 
 def _link_spheres(model: pin.Model, links: LinkSpheres) -> tuple[Spheres, list[tuple[str, str]]]:
@@ -141,14 +141,12 @@ def _link_spheres(model: pin.Model, links: LinkSpheres) -> tuple[Spheres, list[t
     base pose it tries)."""
     table = [(k, np.asarray(c, float), np.asarray(r, float)) for k, (c, r) in links.items()]
     key = (model, *((k, c.shape, c.tobytes(), r.shape, r.tobytes()) for k, c, r in table))
-    hit = _LINK_SPHERES.get(key)
-    if hit is None:
+
+    def build() -> tuple[Spheres, list[tuple[str, str]]]:
         spheres = spheres_from_links(model, links)
-        hit = spheres, adjacent_links(model, spheres.link_names)
-        if len(_LINK_SPHERES) >= _LINK_SPHERES_SIZE:
-            _LINK_SPHERES.pop(next(iter(_LINK_SPHERES)))
-        _LINK_SPHERES[key] = hit
-    return hit
+        return spheres, adjacent_links(model, spheres.link_names)
+
+    return _LINK_SPHERES.get(key, build)
 
 
 def link_table(sphere_model: SphereModel | LinkSpheres) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -19,6 +19,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from picksim.planner.arm.path import path_length
 from picksim.planner.arm.problem import PlanResult, PlanStats
+from picksim.planner.bounded_cache import BoundedCache
 from picksim.planner.budget import Status
 from picksim.planner.collision.validity import ValidityChecker
 from picksim.planner.grid.astar import plan as grid_plan
@@ -65,7 +66,9 @@ class BasePlanner:
         radius = parts.footprint_radius() + FOOTPRINT_MARGIN_M
         self.grid: OccupancyGrid = floor_grid(scene, GRID_RESOLUTION_M, radius)
         self._graph_cache: sparse.csr_matrix | None = None
-        self._starts: dict[tuple, tuple[OccupancyGrid, np.ndarray | None]] = {}
+        self._starts: BoundedCache[tuple[OccupancyGrid, np.ndarray | None]] = BoundedCache(
+            START_CACHE
+        )
         """(checker, base pose) -> the grid for that checker and the start's connected cell:
         a stance search plans from one start to hundreds of goals (each drive check)."""
 
@@ -142,13 +145,13 @@ class BasePlanner:
         """The grid for `checker` (`round_fallen`: with the fruit lying on the floor blocked)
         and the cell q's base connects to (cached, see _starts)."""
         key = (checker, tuple(np.round(np.asarray(q[:3], float), 9)), round_fallen)
-        if key not in self._starts:
+
+        def build() -> tuple[OccupancyGrid, np.ndarray | None]:
             grid = self._grid_for(checker) if round_fallen else self.grid
             cell = self._connect(q, np.asarray(q[:2], float), float(q[2]), checker, grid, escape)
-            self._starts[key] = (grid, cell)
-            while len(self._starts) > START_CACHE:
-                self._starts.pop(next(iter(self._starts)))
-        return self._starts[key]
+            return grid, cell
+
+        return self._starts.get(key, build)
 
     def _grid_for(self, checker: ValidityChecker) -> OccupancyGrid:
         """The floor grid with the fruit lying on the floor (fallen after a failed pick) blocked

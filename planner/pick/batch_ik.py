@@ -17,7 +17,7 @@ import numpy as np
 from picksim.planner.collision.sphere_kinematics import PRISMATIC, chain_from_model, joint_poses
 from picksim.planner.pick.cartesian import MAX_JOINT_STEP, POINT_SPACING_M
 from picksim.robots import ik as ik_module
-from picksim.robots.ik import IKResult, IKSolver, IKStatus, IKTarget
+from picksim.robots.ik import IKResult, IKSolver, IKTarget
 from picksim.robots.robot import Robot
 
 
@@ -288,6 +288,28 @@ def batch_for(solver: IKSolver) -> BatchIK:
     return _BATCH[key][1]
 
 
+def compiled_descent(solver: IKSolver):
+    """A `descent` for `solver.solve`: its damped least squares (the same damping, step clamp,
+    clipping and stall rule), compiled, for approach-axis targets; None (the solver descends
+    itself) for any other. The solver still draws the seeds and judges every result by its
+    own residual on Pinocchio's TCP pose. The descents agree with the solver's own to ~1e-12
+    from most seeds; where one wanders (near a singularity or a joint limit) the two can end
+    apart, and either verdict is a verdict on that seed. The stance search solves thousands
+    of these an episode: the solver's per-iteration Python cost was most of its time."""
+    batch = batch_for(solver)
+    nq = solver.robot.nq
+
+    def descend(q0: np.ndarray, goal, active: np.ndarray) -> np.ndarray | None:
+        if goal.axis is None or goal.rotation is not None:
+            return None
+        mask = batch.whole_body if len(active) == nq else batch.arm
+        q, _ = _batch_ik(goal.position[None], np.array([goal.axis]), q0[None],
+                         *batch._common(mask))  # fmt: skip
+        return q[0]
+
+    return descend
+
+
 def solve_axis(
     solver: IKSolver,
     target: IKTarget,
@@ -298,50 +320,7 @@ def solve_axis(
     n_seeds: int,
     tolerance: float = 1e-4,
 ) -> IKResult:
-    """`solver.solve(target, q_seed, mode=, rng=, n_seeds=, tolerance=)` for an approach-axis
-    target, each descent compiled: the seed, then up to n_seeds - 1 arm seeds drawn from rng
-    exactly as the solver draws them, and a solution accepted by the solver's own residual
-    (Pinocchio's TCP pose within `tolerance`); else the best attempt, not converged. The
-    descents are the solver's steps (its damping, step clamp, clipping and stall rule) and
-    agree with its own to ~1e-12 from most seeds; where a descent wanders (near a
-    singularity or a joint limit) the two can end apart, and either verdict is a verdict on
-    that seed. The stance search solves thousands of these an episode: the solver's
-    per-iteration Python cost was most of its time."""
-    q_seed = np.asarray(q_seed, dtype=float)
-    robot = solver.robot
-    if (target.axis is None or target.rotation is not None or mode not in ("arm", "whole-body")
-            or q_seed.shape != (robot.nq,) or not np.all(np.isfinite(q_seed))):  # fmt: skip
-        return solver.solve(target, q_seed, mode=mode, rng=rng, n_seeds=n_seeds,
-                            tolerance=tolerance)  # fmt: skip
-    batch = batch_for(solver)
-    position = np.asarray(target.position, dtype=float)
-    axis = np.asarray(target.axis, dtype=float)
-    if position.shape != (3,) or axis.shape != (3,) or not np.all(np.isfinite(position)):
-        return solver.solve(target, q_seed, mode=mode, rng=rng, n_seeds=n_seeds,
-                            tolerance=tolerance)  # fmt: skip
-    axis = axis / np.linalg.norm(axis)
-    active = batch.whole_body if mode == "whole-body" else batch.arm
-    common = batch._common(active)
-    arm = robot.arm_slice
-    best: tuple[float, np.ndarray] | None = None
-    for k in range(n_seeds):
-        q0 = np.clip(q_seed, robot.limits.lower, robot.limits.upper)
-        if k > 0:
-            q0 = q0.copy()
-            q0[arm] = rng.uniform(-ik_module.SEED_RANGE_RAD, ik_module.SEED_RANGE_RAD,
-                                  size=q0[arm].shape)  # fmt: skip
-        q, _ = _batch_ik(position[None], axis[None], q0[None], *common)
-        err = solver.residual(target, q[0])
-        if err <= tolerance:
-            pose = robot.tcp_pose(q[0], solver.data)
-            angle = float(np.arccos(np.clip(pose.rotation[:, 2] @ axis, -1.0, 1.0)))
-            pos_err = float(np.linalg.norm(pose.translation - position))
-            return IKResult(q[0], IKStatus.SOLVED, err, pos_err, angle, 0, k + 1)
-        if best is None or err < best[0]:
-            best = (err, q[0])
-    err, q = best
-    pose = robot.tcp_pose(q, solver.data)
-    angle = float(np.arccos(np.clip(pose.rotation[:, 2] @ axis, -1.0, 1.0)))
-    pos_err = float(np.linalg.norm(pose.translation - position))
-    reason = f"best residual {err:.3g} after {n_seeds} seeds"
-    return IKResult(q, IKStatus.NOT_CONVERGED, err, pos_err, angle, 0, n_seeds, reason)
+    """`solver.solve(target, q_seed, mode=, rng=, n_seeds=, tolerance=)` with each descent
+    compiled (`compiled_descent`)."""
+    return solver.solve(target, q_seed, mode=mode, rng=rng, n_seeds=n_seeds,
+                        tolerance=tolerance, descent=compiled_descent(solver))  # fmt: skip

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from picksim.planner.arm.problem import PlanProblem, PlanResult
+from picksim.planner.bounded_cache import BoundedCache
 from picksim.planner.budget import Budget
 from picksim.planner.collision.environment import Environment, environment_from_primitives
 from picksim.planner.collision.sphere_checker import SphereChecker
@@ -156,7 +157,7 @@ class PickPlanner(StanceSearch):
         )
         """The ground as a slab under z = 0 (MuJoCo's floor plane): the cup must not dig in."""
         self._chassis: AllOf | None = None
-        self._checkers: dict[tuple, object] = {}
+        self._checkers: BoundedCache[object] = BoundedCache(CHECKER_CACHE, lru=True)
         self.safety_net_hits = 0
         """Arm queries stopped by ARM_PLAN_SAFETY_S rather than by their work budget."""
         self._base_plans: dict[tuple[float, ...], PlanResult] = {}
@@ -174,13 +175,7 @@ class PickPlanner(StanceSearch):
     def _cached(self, key: tuple, build):
         """Checkers are pure functions of their world; the same world asked again (the same
         fruit where they were, the same base pose) reuses the one built (10-100 ms each)."""
-        hit = self._checkers.pop(key, None)
-        if hit is None:
-            hit = build()
-        self._checkers[key] = hit
-        while len(self._checkers) > CHECKER_CACHE:
-            self._checkers.pop(next(iter(self._checkers)))
-        return hit
+        return self._checkers.get(key, build)
 
     @staticmethod
     def _world_key(hanging: list[Fruit], target: Fruit | None) -> tuple:

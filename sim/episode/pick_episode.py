@@ -34,7 +34,7 @@ from picksim.sim.episode.near_fruit import PULL_DISTANCE_M, NearFruitMotions
 from picksim.sim.episode.stem_monitor import StemMonitor
 from picksim.sim.episode.sway import SwayDriver
 from picksim.sim.recording.recording import EpisodeRecorder
-from picksim.sim.world import SLEEP, World
+from picksim.sim.world import World
 
 RETRY_STAGES = ("stance", "base", "pregrasp")
 """A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
@@ -73,7 +73,6 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         self.sway = SwayDriver(world, sway_m, np.random.default_rng([seed, 1]))
         if self.sway.active:
             self.exec.hooks.append(self.sway.update)
-            world.model.opt.enableflags &= ~SLEEP  # a moved anchor does not wake its fruit
         self.planner = PickPlanner(self.robot, world.scene, planner, seed, planner_options)
         self.in_bin: set[str] = set()
         self._remaining: list[Fruit] = []  # the fruit not tried yet (`_next_from_here`)

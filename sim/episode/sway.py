@@ -8,7 +8,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from picksim.sim.world import World
+from picksim.sim.world import SLEEP, World
 
 FREQUENCY_RANGE_HZ = (0.3, 0.6)
 
@@ -25,6 +25,8 @@ class SwayDriver:
         self.omega = 2 * np.pi * rng.uniform(*FREQUENCY_RANGE_HZ, len(fruit))
         self.phase = rng.uniform(0, 2 * np.pi, len(fruit))
         self.model = model
+        if self.active:  # a moved anchor does not wake its fruit: nothing sleeps while it sways
+            model.opt.enableflags &= ~SLEEP
 
     @property
     def active(self) -> bool:
