@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from picksim.planner.bounded_cache import BoundedCache
+from picksim.planner.collision.bounded_cache import BoundedCache
 from picksim.planner.collision.environment import Environment
 from picksim.planner.collision.sphere_collision import (
     SphereGroups,

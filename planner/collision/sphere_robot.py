@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from picksim.planner.bounded_cache import BoundedCache
+from picksim.planner.collision.bounded_cache import BoundedCache
 from picksim.planner.collision.sphere_kinematics import (
     Chain,
     Spheres,

@@ -19,8 +19,8 @@ from scipy.sparse.csgraph import dijkstra
 
 from picksim.planner.arm.path import path_length
 from picksim.planner.arm.problem import PlanResult, PlanStats
-from picksim.planner.bounded_cache import BoundedCache
 from picksim.planner.budget import Status
+from picksim.planner.collision.bounded_cache import BoundedCache
 from picksim.planner.collision.validity import ValidityChecker
 from picksim.planner.grid.astar import plan as grid_plan
 from picksim.planner.grid.occupancy import OccupancyGrid, floor_grid

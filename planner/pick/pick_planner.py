@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from picksim.planner.arm.problem import PlanProblem, PlanResult
-from picksim.planner.bounded_cache import BoundedCache
 from picksim.planner.budget import Budget
+from picksim.planner.collision.bounded_cache import BoundedCache
 from picksim.planner.collision.environment import Environment, environment_from_primitives
 from picksim.planner.collision.sphere_checker import SphereChecker
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, AllOf

@@ -1,7 +1,7 @@
 """The planners' bounded memo: built once per key, the oldest (or least recently asked for)
 entry dropped past its size."""
 
-from picksim.planner.bounded_cache import BoundedCache
+from picksim.planner.collision.bounded_cache import BoundedCache
 
 
 def _count(cache: BoundedCache, keys) -> list[int]:
