@@ -1,15 +1,15 @@
 """Time parametrisation of a joint-space path within velocity and acceleration limits.
 
 The planners return piecewise-linear paths whose segments were collision-checked. TOPP-RA
-(toppra) times a cubic spline through the path's densified knots (knots close together keep the
-spline within a few milliradians of the checked segments, and corners slow it down). TOPP-RA
-enforces the limits at its grid points only, and the spline's curvature at the path's corners
-makes the acceleration between them exceed the limits: the grid is refined where it does, and
-what is left is removed by slowing the result uniformly by exactly as much as its sampled peaks
-exceed the limits. When a checker is given, the timed trajectory is sampled densely and
-re-checked; if the spline leaves free space, the path is timed instead as rest-to-rest
-trapezoids along the exact segments, which is slower but follows the checked path exactly.
-Before that, the spline is tried once more with knots 4x closer.
+(`topp_ra`, compiled) times toppra's cubic spline through the path's densified knots (knots
+close together keep the spline within a few milliradians of the checked segments, and corners
+slow it down). TOPP-RA enforces the limits at its grid points only, and the spline's curvature
+at the path's corners makes the acceleration between them exceed the limits: the grid is
+refined where it does, and what is left is removed by slowing the result uniformly by exactly
+as much as its sampled peaks exceed the limits. When a checker is given, the timed trajectory
+is sampled densely and re-checked; if the spline leaves free space, the path is timed instead
+as rest-to-rest trapezoids along the exact segments, which is slower but follows the checked
+path exactly. Before that, the spline is tried once more with knots 4x closer.
 """
 
 from __future__ import annotations
@@ -18,9 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import toppra as ta
-import toppra.algorithm as ta_algo
-import toppra.constraint as ta_constraint
 
+from picksim.planner.arm import topp_ra
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
 
 KNOT_SPACINGS = (0.05, 0.0125)
@@ -157,27 +156,22 @@ def _refined(grid: np.ndarray, over: np.ndarray) -> np.ndarray:
 def _toppra(knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
     path = ta.SplineInterpolator(s / s[-1], knots)
-    constraints = [
-        ta_constraint.JointVelocityConstraint(np.stack([-vmax, vmax], axis=1)),
-        ta_constraint.JointAccelerationConstraint(np.stack([-amax, amax], axis=1)),
-    ]
     grid = np.linspace(0.0, 1.0, min(1000, max(100, GRID_PER_KNOT * len(knots))))
     for attempt in range(REFINE_PASSES + 1):
-        algo = ta_algo.TOPPRA(
-            constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
-        )
-        traj = algo.compute_trajectory(0.0, 0.0)
-        if traj is None:
+        speeds = topp_ra.path_speeds(path(grid, 1), path(grid, 2), grid, vmax, amax)
+        if speeds is None:
             raise RuntimeError("TOPP-RA found no feasible parametrisation")
-        over_a, over_v = _peaks(path, grid, algo.problem_data.sd_vec, vmax, amax)
+        over_a, over_v = _peaks(path, grid, speeds, vmax, amax)
         if attempt == REFINE_PASSES or not np.any(over_a > REFINE_ABOVE):
             break
         grid = _refined(grid, over_a)
+    timing = topp_ra.ConstantAcceleration(grid, speeds)
     # Time scaled by k divides velocities by k and accelerations by k^2.
     k = max(1.0, over_v, float(np.sqrt(over_a.max())))
-    n = max(2, int(np.ceil(k * traj.duration / dt)) + 1)
-    times = np.linspace(0.0, k * traj.duration, n)
-    return Trajectory(times, traj(times / k), traj(times / k, 1) / k, "toppra")
+    n = max(2, int(np.ceil(k * timing.duration / dt)) + 1)
+    times = np.linspace(0.0, k * timing.duration, n)
+    s_t, sd_t = timing.at(times / k)
+    return Trajectory(times, path(s_t), path(s_t, 1) * sd_t[:, None] / k, "toppra")
 
 
 def _trapezoid_profile(dist: float, v: float, a: float, t: np.ndarray) -> tuple:
