@@ -272,3 +272,37 @@ def min_distance(world, groups, env, margin):
             d = _gap(world, i, j) - radii[i] - radii[j] - margin
             best = min(best, d)
     return best
+
+
+@nb.njit(cache=True)
+def capped_distances(world, groups, env, margin, cap_obstacles, cap_self):
+    """`min_distance`'s two parts, each capped: the smallest signed distance to an obstacle
+    and to a self pair, or the cap where none is smaller; what is farther than its cap is not
+    looked at. (The edge checks' conservative advancement asks how far a configuration is from
+    contact only up to what would let it skip the samples left.)"""
+    radii, group_start, bound_radii, group_pairs, pair_start, pairs, env_from = groups
+    kinds, positions, rotations, sizes, reaches = env
+    n_spheres = len(radii)
+    best = cap_obstacles
+    for g in range(env_from, len(bound_radii)):
+        for m in range(len(kinds)):
+            if _far(
+                world, n_spheres + g, positions, m, best + bound_radii[g] + reaches[m] + margin
+            ):
+                continue
+            d = obstacle_distance(world, n_spheres + g, m, kinds, positions, rotations, sizes)
+            if d - bound_radii[g] - margin >= best:
+                continue
+            for s in range(group_start[g], group_start[g + 1]):
+                d = obstacle_distance(world, s, m, kinds, positions, rotations, sizes)
+                best = min(best, d - radii[s] - margin)
+    best_self = cap_self
+    for k in range(len(group_pairs)):
+        ga, gb = group_pairs[k, 0], group_pairs[k, 1]
+        d = _gap(world, n_spheres + ga, n_spheres + gb) - bound_radii[ga] - bound_radii[gb]
+        if d - margin >= best_self:
+            continue
+        for p in range(pair_start[k], pair_start[k + 1]):
+            i, j = pairs[p, 0], pairs[p, 1]
+            best_self = min(best_self, _gap(world, i, j) - radii[i] - radii[j] - margin)
+    return best, best_self

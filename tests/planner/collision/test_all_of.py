@@ -39,7 +39,7 @@ def test_verdicts_are_those_of_the_checkers_in_turn(checkers):
     qs = _rows(rng, 4000)
     ends = qs + rng.normal(0.0, 0.3, qs.shape)
     for all_of in (AllOf(a, b, c), AllOf(a, AllOf(b, c))):
-        _, (_, shared) = models(*all_of._compiled().packed)
+        _, (_, shared, _) = models(*all_of._compiled().packed)
         assert shared.tolist() == [False, True, True]  # one robot: its joints posed once
         want = a.valid(qs) & b.valid(qs) & c.valid(qs)
         assert 0.2 < want.mean() < 0.9  # both verdicts common
