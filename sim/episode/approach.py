@@ -87,12 +87,38 @@ class _Arc:
         w = 0.0 if span <= 0 else (d - self.cum[k]) / span
         return (1 - w) * self.path[k] + w * self.path[k + 1]
 
+    def at_many(self, s: np.ndarray) -> np.ndarray:
+        """`at` for every fraction of `s` (N,) at once: (N, nq), the same numbers."""
+        if self.length <= 0:
+            return np.repeat(self.path[-1:], len(s), axis=0)
+        d = np.clip(s, 0.0, 1.0) * self.length
+        k = np.clip(np.searchsorted(self.cum, d, side="right") - 1, 0, len(self.path) - 2)
+        span = self.cum[k + 1] - self.cum[k]
+        w = np.where(span > 0, (d - self.cum[k]) / np.where(span > 0, span, 1.0), 0.0)[:, None]
+        return (1 - w) * self.path[k] + w * self.path[k + 1]
+
+
+def _smoothsteps(x: np.ndarray) -> np.ndarray:
+    """`_smoothstep` of every element."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _commands(arc: _Arc, s0: float, s1: float, dur: float, dt: float,
+              n: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The commanded configurations of steps k = 1..n of a motion along `arc` from fraction
+    s0 to s1 in `dur`, and of the instant one step later (the velocity feed-forward): what
+    `follow_path` computes step by step, all at once (the same numbers)."""
+    t = np.arange(1, n + 1) * dt
+    now = arc.at_many(s0 + (s1 - s0) * _smoothsteps(t / dur))
+    ahead = arc.at_many(s0 + (s1 - s0) * _smoothsteps((t + dt) / dur))
+    return now, ahead
+
 
 def path_samples(path: np.ndarray, start: float, end: float, n: int) -> np.ndarray:
     """(n, nq) configurations of `path` from fraction `start` to `end` of its length, as
     `follow_path` runs it (the fraction of the max-norm length)."""
-    arc = _Arc(path)
-    return np.array([arc.at(s) for s in np.linspace(start, end, n)])
+    return _Arc(path).at_many(np.linspace(start, end, n))
 
 
 def follow_path(
@@ -124,12 +150,12 @@ def follow_path(
     q_cmd = arc.at(s0)
     n_move = int(np.ceil(dur / dt))
     n_total = n_move + int(round(settle_s / dt))
+    cmds, aheads = _commands(arc, s0, s1, dur, dt, n_total)
     while k < n_total:
         k += 1
         t_local = k * dt
         frac = _smoothstep(t_local / dur)
-        q_cmd = arc.at(s0 + (s1 - s0) * frac)
-        q_next = arc.at(s0 + (s1 - s0) * _smoothstep((t_local + dt) / dur))
+        q_cmd, q_next = cmds[k - 1], aheads[k - 1]
         q_des, qd_des = ex.target.copy(), np.zeros(world.robot.nq)
         q_des[arm] = q_cmd[arm]
         if k < n_move:
@@ -162,6 +188,7 @@ def follow_path(
                 dur, s0, s1, k = left, 0.0, 1.0, 0
                 n_move = int(np.ceil(dur / dt))
                 n_total = n_move + int(round(settle_s / dt))
+                cmds, aheads = _commands(arc, s0, s1, dur, dt, n_total)
     executed.append(q_cmd[arm].copy())
     return LineResult(True, float(data.time) - t0, s1, np.array(executed), "", replans)
 

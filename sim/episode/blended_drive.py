@@ -81,11 +81,11 @@ def _arm_at(fold: Trajectory | None, unfold: Trajectory | None, travel: np.ndarr
     q = np.tile(travel, (len(t), 1))
     qd = np.zeros_like(q)
     if fold is not None:
-        for k in np.flatnonzero(t < fold.duration):
-            q[k], qd[k] = fold.at(float(t[k]))
+        k = np.flatnonzero(t < fold.duration)
+        q[k], qd[k] = fold.at_times(t[k])
     if unfold is not None:
-        for k in np.flatnonzero(t > begin):
-            q[k], qd[k] = unfold.at(float(t[k] - begin))
+        k = np.flatnonzero(t > begin)
+        q[k], qd[k] = unfold.at_times(t[k] - begin)
     return q, qd
 
 
@@ -150,10 +150,7 @@ def blend(
         begin, total = timeline(drive.duration, folded_at, unfold_s, overlap)
         n = max(2, int(np.ceil(total / 0.01)) + 1)
         t = np.linspace(0.0, total, n)
-        pos = np.empty((n, robot.nq))
-        vel = np.empty((n, robot.nq))
-        for k, tk in enumerate(t):
-            pos[k], vel[k] = drive.at(float(tk))
+        pos, vel = drive.at_times(t)
         pos[:, arm], vel[:, arm] = _arm_at(fold, unfold, travel, t, begin)
         if np.all(whole.edges_valid(pos[:-1], pos[1:], CHECK_STEP)):
             return Blend(Trajectory(t, pos, vel, "blended"), fold, unfold, plans, arm_rad)
