@@ -8,6 +8,7 @@ monitor and the recorder, so nothing that happens between plans goes unseen.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -78,7 +79,8 @@ class Executor:
             hook(self.data)
         mujoco.mj_step(self.world.model, self.data)
         tcp = self.data.site_xpos[self.world.tcp_site]
-        self.tcp_path_m += float(np.linalg.norm(tcp - self._tcp_last))
+        moved = tcp - self._tcp_last
+        self.tcp_path_m += math.sqrt(moved.dot(moved))  # np.linalg.norm's numbers, less overhead
         self._tcp_last = tcp.copy()
         self.contacts.update(self.data)
         self.stems.update(self.data)
