@@ -9,7 +9,9 @@ same simulated duration (mean and worst; recording on with --record). Then, per 
 each baseline run (nearest-first sharing stances greedily; nearest-first with a drive per
 fruit, picksim before stance sharing and the issue's "before") on the same seeds: the cut in
 episode time (mean, worst seed), on how many seeds it is shorter, and the cut it would make if
-nothing but its arm's motions took time (the ceiling of what driving less can give). The
+nothing but its arm's motions took time (the ceiling of what driving less can give); then, per
+planned order, what the order is worth by the visit plan's own estimate (its driving against
+nearest-first over the same stances) beside the episode time it measured saved. The
 issue's targets are printed beside the figures they judge, then the reasons of every fruit
 not picked.
 
@@ -174,6 +176,7 @@ def main() -> None:
         print("\n(an order changes the drives, the waits and, through the stances, the arm's "
               "time; the last column is what no order reaches: every drive and wait gone, the "
               "arm's time as this order's)")  # fmt: skip
+    _plan_table(by, args.orders, a, b)
     print("\nfruit not picked, by reason (every order):\n")
     for o in args.orders:
         reasons = Counter(
@@ -190,6 +193,36 @@ def main() -> None:
         print(f"{r['seed']} {r['order']} {m['fruits_picked']}/{m['fruits_reachable']} "
               f"{m['sim_time_s']:.1f} {r['wall']:.1f} {r['raw']:.1f} {r['raw_awake']:.1f} "
               f"{r['steps']:.1f}")  # fmt: skip
+
+
+def _plan_table(by: dict, orders: list[str], a: int, b: int) -> None:
+    """What each planned order is worth by the visit plan's own estimate (its driving time
+    against nearest-first over the same stances and costs), beside the episode time it saved
+    against the "nearest" run: how much of the measured cut the order itself explains."""
+    planned = [o for o in orders if by[(a, o)]["m"]["visit_plan"]["stances"] is not None]
+    if not planned:
+        return
+    print("\nthe order by the visit plan's estimate (driving over the planned stances), beside "
+          "what the episode measured\n")  # fmt: skip
+    print("| order | planned stances | estimated driving s, this order / nearest-first | "
+          "estimated saving, share of nearest's episode | measured saving vs nearest s: mean "
+          "(sd) | correlation of the two over seeds |\n|---|---|---|---|---|---|")  # fmt: skip
+    seeds = range(a, b)
+    for o in planned:
+        plans = [by[(s, o)]["m"]["visit_plan"] for s in seeds]
+        est = np.array([p["nearest_drive_s"] - p["drive_s"] for p in plans])
+        cells = [o, f"{np.mean([p['stances'] for p in plans]):.1f}",
+                 f"{np.mean([p['drive_s'] for p in plans]):.1f} / "
+                 f"{np.mean([p['nearest_drive_s'] for p in plans]):.1f}"]  # fmt: skip
+        if "nearest" in orders:
+            before = np.array([by[(s, "nearest")]["m"]["sim_time_s"] for s in seeds])
+            saved = before - np.array([by[(s, o)]["m"]["sim_time_s"] for s in seeds])
+            corr = np.corrcoef(est, saved)[0, 1] if est.std() > 0 and saved.std() > 0 else np.nan
+            cells += [f"{est.mean():.2f} s ({np.mean(est / before):.1%})",
+                      f"{saved.mean():.2f} ({saved.std():.2f})", f"{corr:.2f}"]  # fmt: skip
+        else:
+            cells += [f"{est.mean():.2f} s", "(no nearest run)", ""]
+        print("| " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,12 @@
 - `base_drives`        base drives executed (a fruit picked from the stance of the one before
                        needs none);
 - `order`              the visiting order (`planner.pick.order`: nearest, two-opt, de, exact);
+- `visit_plan`         the plan the order was chosen on (its values None for the unplanned
+                       orders `nearest` and `nearest-each`): `stances` (drives it plans: groups of
+                       fruit picked from one stance), `drive_s` (its estimated driving time in
+                       the chosen order) and `nearest_drive_s` (nearest-first over the same
+                       stances and costs): what the order itself is worth by the planner's
+                       own estimate, beside what the episode then measures;
 - `safety_net_hits`    planner queries ended by the wall-clock safety net instead of their work
                        budget (their outcome, unlike every other, depends on the machine).
 """
@@ -35,6 +41,13 @@ from picksim.sim import provenance
 
 def _ratio(num: int, den: int) -> float | None:
     return num / den if den else None
+
+
+def _plan(plan) -> dict:
+    if plan is None:  # the same keys, so that every order's results share their columns
+        return {"stances": None, "drive_s": None, "nearest_drive_s": None}
+    return {"stances": len(plan.groups), "drive_s": float(plan.drive_s),
+            "nearest_drive_s": float(plan.nearest_drive_s)}  # fmt: skip
 
 
 def episode_metrics(episode, sim_time_s: float, wall_time_s: float, tcp_path_m: float) -> dict:
@@ -77,6 +90,7 @@ def episode_metrics(episode, sim_time_s: float, wall_time_s: float, tcp_path_m: 
         "escapes": int(episode.escapes),
         "base_drives": int(episode.motion.base_drives),
         "order": episode.order,
+        "visit_plan": _plan(episode.visit_plan),
         "safety_net_hits": int(episode.planner.safety_net_hits),
         "sim_time_s": float(sim_time_s),
         "wall_time_s": float(wall_time_s),

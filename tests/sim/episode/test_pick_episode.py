@@ -235,3 +235,5 @@ def test_nearest_each_drives_to_a_stance_of_its_own_for_every_fruit():
     assert shared["base_drives"] < 4 and each["base_drives"] == 4
     assert [f["name"] for f in each["fruit"]] == [f["name"] for f in shared["fruit"]]
     assert each["robot_obstacle_contacts"] == 0
+    for m in (shared, each):  # no plan to report
+        assert m["visit_plan"] == {"stances": None, "drive_s": None, "nearest_drive_s": None}

@@ -27,6 +27,11 @@ def test_the_plan_order_is_followed_and_shared_stances_skip_the_drive(monkeypatc
     assert m["fruits_picked"] == 4 and m["robot_obstacle_contacts"] == 0
     assert len(plans[0].groups) < 4 and m["base_drives"] <= len(plans[0].groups)
     assert sum("not going home" in e for e in events) >= 1
+    # the metrics report the plan the order was chosen on: its stances and estimated driving
+    p = plans[0]
+    assert m["visit_plan"] == {"stances": len(p.groups), "drive_s": p.drive_s,
+                               "nearest_drive_s": p.nearest_drive_s}  # fmt: skip
+    assert 0 < m["visit_plan"]["drive_s"] <= m["visit_plan"]["nearest_drive_s"] + 1e-9
 
 
 def test_an_unknown_order_is_refused():
