@@ -54,34 +54,32 @@ def _stage_rows(d1, d2, amax, xmax, deltas, i, k_lo, k_hi, alpha, beta, gamma):
 
 
 @nb.njit(cache=True)
+def _bound_x(lo, hi, b, c):
+    """[lo, hi] cut by b x <= c, and whether that constraint is infeasible (0 x <= c < 0)."""
+    if b > 0.0:
+        return lo, min(hi, c / b), False
+    if b < 0.0:
+        return max(lo, c / b), hi, False
+    return lo, hi, c < -FEASIBILITY_TOLERANCE
+
+
+@nb.njit(cache=True)
 def _x_interval(alpha, beta, gamma, n):
     """[min x, max x] over {(u, x): alpha u + beta x <= gamma}, u eliminated; NaNs if empty."""
     lo, hi = -np.inf, np.inf
     for k in range(n):
         if alpha[k] == 0.0:
-            b, c = beta[k], gamma[k]
+            lo, hi, empty = _bound_x(lo, hi, beta[k], gamma[k])
+            if empty:
+                return np.nan, np.nan
         elif alpha[k] > 0.0:
             for m in range(n):
-                if alpha[m] >= 0.0:
-                    continue
-                # Positive weights -alpha[m], alpha[k] cancel u.
-                b = -alpha[m] * beta[k] + alpha[k] * beta[m]
-                c = -alpha[m] * gamma[k] + alpha[k] * gamma[m]
-                if b > 0.0:
-                    hi = min(hi, c / b)
-                elif b < 0.0:
-                    lo = max(lo, c / b)
-                elif c < -FEASIBILITY_TOLERANCE:
-                    return np.nan, np.nan
-            continue
-        else:
-            continue
-        if b > 0.0:
-            hi = min(hi, c / b)
-        elif b < 0.0:
-            lo = max(lo, c / b)
-        elif c < -FEASIBILITY_TOLERANCE:
-            return np.nan, np.nan
+                if alpha[m] < 0.0:  # positive weights -alpha[m], alpha[k] cancel u
+                    b = -alpha[m] * beta[k] + alpha[k] * beta[m]
+                    c = -alpha[m] * gamma[k] + alpha[k] * gamma[m]
+                    lo, hi, empty = _bound_x(lo, hi, b, c)
+                    if empty:
+                        return np.nan, np.nan
     if lo > hi:
         if lo - hi > FEASIBILITY_TOLERANCE:
             return np.nan, np.nan

@@ -241,12 +241,10 @@ def _gap(world, i, j):
 
 
 @nb.njit(cache=True)
-def min_distance(world, groups, env, margin):
-    """Smallest signed distance (minus `margin`) between posed spheres (`world`: S sphere centres
-    then G bound centres) and obstacles (groups from `env_from` on) or self pairs; +inf if there
-    are none."""
-    best = np.inf
-    radii, group_start, bound_radii, group_pairs, pair_start, pairs, env_from = groups
+def _obstacle_distance_below(world, groups, env, margin, best):
+    """The smallest signed distance (minus `margin`) between the posed spheres and the
+    obstacles, or `best` where none is smaller; what is farther than `best` is not looked at."""
+    radii, group_start, bound_radii, _, _, _, env_from = groups
     kinds, positions, rotations, sizes, reaches = env
     n_spheres = len(radii)
     for g in range(env_from, len(bound_radii)):
@@ -262,6 +260,14 @@ def min_distance(world, groups, env, margin):
                 d = obstacle_distance(world, s, m, kinds, positions, rotations, sizes)
                 d -= radii[s] + margin
                 best = min(best, d)
+    return best
+
+
+@nb.njit(cache=True)
+def _self_distance_below(world, groups, margin, best):
+    """`_obstacle_distance_below` for the self pairs."""
+    radii, _, bound_radii, group_pairs, pair_start, pairs, _ = groups
+    n_spheres = len(radii)
     for k in range(len(group_pairs)):
         ga, gb = group_pairs[k, 0], group_pairs[k, 1]
         d = _gap(world, n_spheres + ga, n_spheres + gb) - bound_radii[ga] - bound_radii[gb]
@@ -275,34 +281,19 @@ def min_distance(world, groups, env, margin):
 
 
 @nb.njit(cache=True)
+def min_distance(world, groups, env, margin):
+    """Smallest signed distance (minus `margin`) between posed spheres (`world`: S sphere centres
+    then G bound centres) and obstacles (groups from `env_from` on) or self pairs; +inf if there
+    are none."""
+    best = _obstacle_distance_below(world, groups, env, margin, np.inf)
+    return _self_distance_below(world, groups, margin, best)
+
+
+@nb.njit(cache=True)
 def capped_distances(world, groups, env, margin, cap_obstacles, cap_self):
     """`min_distance`'s two parts, each capped: the smallest signed distance to an obstacle
     and to a self pair, or the cap where none is smaller; what is farther than its cap is not
     looked at. (The edge checks' conservative advancement asks how far a configuration is from
     contact only up to what would let it skip the samples left.)"""
-    radii, group_start, bound_radii, group_pairs, pair_start, pairs, env_from = groups
-    kinds, positions, rotations, sizes, reaches = env
-    n_spheres = len(radii)
-    best = cap_obstacles
-    for g in range(env_from, len(bound_radii)):
-        for m in range(len(kinds)):
-            if _far(
-                world, n_spheres + g, positions, m, best + bound_radii[g] + reaches[m] + margin
-            ):
-                continue
-            d = obstacle_distance(world, n_spheres + g, m, kinds, positions, rotations, sizes)
-            if d - bound_radii[g] - margin >= best:
-                continue
-            for s in range(group_start[g], group_start[g + 1]):
-                d = obstacle_distance(world, s, m, kinds, positions, rotations, sizes)
-                best = min(best, d - radii[s] - margin)
-    best_self = cap_self
-    for k in range(len(group_pairs)):
-        ga, gb = group_pairs[k, 0], group_pairs[k, 1]
-        d = _gap(world, n_spheres + ga, n_spheres + gb) - bound_radii[ga] - bound_radii[gb]
-        if d - margin >= best_self:
-            continue
-        for p in range(pair_start[k], pair_start[k + 1]):
-            i, j = pairs[p, 0], pairs[p, 1]
-            best_self = min(best_self, _gap(world, i, j) - radii[i] - radii[j] - margin)
-    return best, best_self
+    return (_obstacle_distance_below(world, groups, env, margin, cap_obstacles),
+            _self_distance_below(world, groups, margin, cap_self))  # fmt: skip

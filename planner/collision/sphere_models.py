@@ -142,6 +142,24 @@ def edge_samples(a, b, resolution):
 
 
 @nb.njit(cache=True)
+def _coarsest_step(segments):
+    """The first stride of the coarse-to-fine visit of samples 1..segments-1: the largest
+    power of two below `segments` (then half of it, and so on down to 1)."""
+    step = 1
+    while step < segments:
+        step *= 2
+    return step // 2
+
+
+@nb.njit(cache=True)
+def _place_sample(a, b, k, segments, q):
+    """q[0] = sample k of `segments` along a -> b."""
+    t = k / segments
+    for d in range(len(a)):
+        q[0, d] = a[d] + (b[d] - a[d]) * t
+
+
+@nb.njit(cache=True)
 def edge_interior_ok(a, b, resolution, robots, scratch, q):
     """Every interior sample of a -> b (`resolution` apart in max-norm) valid, coarse to fine
     as `sphere_batch.edges` visits them (on a long edge, skipping the samples a clearance
@@ -157,15 +175,10 @@ def edge_interior_ok(a, b, resolution, robots, scratch, q):
         speeds = _edge_speeds(a, b, scratch[2])
         if np.max(speeds[:, 1]) == 0.0 and np.max(speeds[:, 0]) <= ADVANCE_BELOW_M * segments:
             return _advancing_interior_ok(a, b, segments, robots, scratch, q, speeds)
-    step = 1
-    while step < segments:
-        step *= 2
-    step //= 2
+    step = _coarsest_step(segments)
     while step >= 1:
         for k in range(step, segments, 2 * step):
-            t = k / segments
-            for d in range(len(a)):
-                q[0, d] = a[d] + (b[d] - a[d]) * t
+            _place_sample(a, b, k, segments, q)
             if not valid_all(q, robots, scratch):
                 return False
         step //= 2
@@ -177,17 +190,12 @@ def _advancing_interior_ok(a, b, segments, robots, scratch, q, speeds):
     """`edge_interior_ok` visiting the same samples in the same order but for those the
     clearance of one checked before proves valid."""
     proven = np.zeros(segments + 1, np.bool_)
-    step = 1
-    while step < segments:
-        step *= 2
-    step //= 2
+    step = _coarsest_step(segments)
     while step >= 1:
         for k in range(step, segments, 2 * step):
             if proven[k]:
                 continue
-            t = k / segments
-            for d in range(len(a)):
-                q[0, d] = a[d] + (b[d] - a[d]) * t
+            _place_sample(a, b, k, segments, q)
             free = _free_samples(q, robots, scratch, speeds, segments, step)
             if free < 0.0:
                 return False

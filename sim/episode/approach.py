@@ -154,7 +154,6 @@ def follow_path(
     while k < n_total:
         k += 1
         t_local = k * dt
-        frac = _smoothstep(t_local / dur)
         q_cmd, q_next = cmds[k - 1], aheads[k - 1]
         q_des, qd_des = ex.target.copy(), np.zeros(world.robot.nq)
         q_des[arm] = q_cmd[arm]
@@ -170,14 +169,14 @@ def follow_path(
         if why:
             ex.command(ex.q(), np.zeros(world.robot.nq))
             executed.append(q_cmd[arm].copy())
-            done = s0 + (s1 - s0) * frac
+            done = s0 + (s1 - s0) * _smoothstep(t_local / dur)
             return LineResult(False, float(data.time) - t0, done, np.array(executed), why, replans)
         if retarget is not None and k % per_tick == 0 and k < n_move:
             new = retarget(q_cmd)
             if isinstance(new, str):
                 ex.command(ex.q(), np.zeros(world.robot.nq))
                 executed.append(q_cmd[arm].copy())
-                done = s0 + (s1 - s0) * frac
+                done = s0 + (s1 - s0) * _smoothstep(t_local / dur)
                 return LineResult(
                     False, float(data.time) - t0, done, np.array(executed), new, replans
                 )
