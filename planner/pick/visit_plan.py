@@ -3,7 +3,8 @@ order that makes the drives between them cheapest (`order`).
 
 1. Every fruit gets a stance from the pick planner's own search (the robot where it starts,
    every fruit hanging) under every test but the drive (`PickPlanner.plan_stance`; the
-   drive is checked when the fruit comes up).
+   drive is checked when the fruit comes up). A stance the floor grid has no driving
+   distance to from the start is searched again with the drive test (`plan_visits`).
 2. Fruit j can share fruit i's stance when the arm reaches j with the base where i's stance
    puts it (`find_stay_stance`, arm-only IK under the same tests). Close neighbours with no
    common stance get one searched for them together (`PickPlanner.plan_stance(partner=)`).
@@ -91,15 +92,28 @@ def plan_visits(planner, fruit: list[Fruit], q: np.ndarray, hanging: list[Fruit]
                 method: str, seed: int) -> VisitPlan:  # fmt: skip
     """The visiting order of `fruit` for `planner` (a `PickPlanner`) from configuration q
     (see the module docstring). Fruit with no stance go last, nearest-first among
-    themselves (the episode tries them and records why they fail)."""
+    themselves (the episode tries them and records why they fail); so do fruit whose stance
+    the floor grid has no driving distance to. The plan's stances are searched without the
+    drive test: one the base cannot drive to (trellis seed 12300: behind the row, on a strip
+    of floor too narrow for the grid's footprint disc) is searched again with it, and one
+    still without a distance is not planned on (its costs would be infinite: the tour's
+    estimate was inf, and the metrics could not be written)."""
     t0 = time.perf_counter()
     rng = np.random.default_rng([seed, 2])
+    from_start = planner.base.distance_field(q[:2])
+
+    def drivable(stance: Stance | object) -> bool:
+        """A stance whose base pose the floor grid has a driving distance to from q."""
+        if not isinstance(stance, Stance):
+            return False
+        return bool(np.isfinite(from_start(stance.q_pregrasp[None, :2])[0]))
+
     stances: dict[str, Stance] = {}
     for f in fruit:
         found = planner.plan_stance(f, q, hanging, rng)
-        if not isinstance(found, Stance):  # the full search, wide search included
+        if not drivable(found):  # the full search (the drive tested), wide search included
             found = planner.stance(f, q, hanging, rng)
-        if isinstance(found, Stance):
+        if drivable(found):
             stances[f.name] = found
     have = [f for f in fruit if f.name in stances]
     rest = [f for f in fruit if f.name not in stances]
@@ -125,7 +139,7 @@ def plan_visits(planner, fruit: list[Fruit], q: np.ndarray, hanging: list[Fruit]
             if i >= j or not near or share[i, j] or share[j, i]:
                 continue
             found = planner.plan_stance(have[i], q, hanging, rng, have[j], PARTNER_CANDIDATES)
-            if isinstance(found, Stance):
+            if drivable(found):
                 stances[have[i].name] = found
                 reach_row(i)
                 share[i, :] = [(i, k) in stays for k in range(n)]
@@ -136,7 +150,7 @@ def plan_visits(planner, fruit: list[Fruit], q: np.ndarray, hanging: list[Fruit]
     groups = _groups(share)
     owners = [g[0] for g in groups]
     poses = poses[owners]
-    first = planner.base.distance_field(q[:2])(poses[:, :2])
+    first = from_start(poses[:, :2])
     start = np.array([drive_seconds(d, _turn(q[2], p[2])) for d, p in zip(first, poses)])
     cost = np.zeros((len(groups), len(groups)))
     for i in range(len(groups)):

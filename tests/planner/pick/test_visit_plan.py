@@ -89,3 +89,24 @@ def test_same_group_is_the_plan_s_grouping():
     plan = VisitPlan([], [["a", "b"], ["c"]], {}, 0.0, 0.0, "exact", 0.0)
     assert plan.same_group("a", "b") and plan.same_group("b", "a")
     assert not plan.same_group("a", "c") and not plan.same_group(None, "a")
+
+
+def test_a_stance_the_base_cannot_drive_to_is_not_planned_on():
+    """Trellis seed 12300 (its first eight fruit by name, as `--fruits 8` takes them): the
+    plan's stance search, without the drive test, put stances behind the row, on a strip of
+    floor too narrow for the grid's footprint disc; their driving cost was infinite, the
+    tour's estimate inf, and `picksim eval` crashed writing it. Every stance planned on now
+    has a driving distance from the start, and the estimate is finite."""
+    robot = load_robot()
+    scene = generate("trellis", 12300)
+    b = scene.base_start
+    q = robot.configuration(b.x, b.y, b.yaw)
+    fruit = sorted((f for f in scene.fruit if f.ripe), key=lambda f: f.name)[:8]
+    planner = PickPlanner(robot, scene, "de-astar", 12300)
+    plan = plan_visits(planner, fruit, q, list(scene.fruit), "exact", 12300)
+    assert sorted(f.name for f in plan.fruit) == sorted(f.name for f in fruit)
+    assert np.isfinite(plan.drive_s) and np.isfinite(plan.nearest_drive_s), plan
+    field = planner.base.distance_field(q[:2])
+    for stance in plan.stances.values():
+        assert np.isfinite(field(stance.q_pregrasp[None, :2])[0])
+    assert plan.groups, "trellis 12300's first eight fruit have stances"
