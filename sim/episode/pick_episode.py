@@ -36,6 +36,13 @@ from picksim.sim.episode.sway import SwayDriver
 from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.world import World
 
+DETACH_SETTLE_S = 1.0
+"""The longest the arm holds still after the stem gave way, for the jolt to die down before
+the retreat starts (it ends as soon as every joint is settled: 11 ms a pick on average,
+orchard seeds 10000-10005). It was the executor's SETTLE_S, 0.15 s: on orchard seed 12401
+with the UR3 (`--robot ur3`), apple_0_1_1's elbow swung back and forth after the release
+(0.063, 0.001, 0.063 rad off its command at 0.08, 0.28 and 0.40 s), the retreat began
+0.15 s in, 0.05 rad off, and stopped at once, out of its tracking tube; it settles in 0.78 s."""
 RETRY_STAGES = ("stance", "base", "pregrasp")
 """A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
 more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
@@ -219,7 +226,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
                 f"< detachment force {fruit.detach_force_n:.1f} N",
             )
         self._event(f"{fruit.name}: stem gave way at {self.stems.peak_force_n:.1f} N")
-        out.arm_time_s += self.exec.settle()  # the arm springs back as the stem lets go
+        out.arm_time_s += self.exec.settle(DETACH_SETTLE_S)  # the jolt of the stem's release
         self.held = fruit.name
         self.contacts.hold(fruit_geom, self.data)  # off its stem: its contacts count now
         payload = self._payload(fruit)

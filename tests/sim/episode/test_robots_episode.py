@@ -42,3 +42,17 @@ def test_a_robot_file_of_the_ur10_gives_the_ur10_metrics(tmp_path, ur10_run):
     mine = _metrics(tmp_path / "file" / "metrics.json")
     assert mine.pop("robot") == "my-ur10"
     assert mine == {k: v for k, v in ur10_run.items() if k != "robot"}
+
+
+def test_the_retreat_waits_for_the_jolt_of_the_stem_s_release_to_die_down():
+    """Orchard seed 12401 with the UR3: apple_0_1_1's elbow swung 0.063 rad off its command
+    after the stem gave way; the retreat, begun 0.15 s after the release, stopped at once out
+    of its tracking tube and the fruit was lost. The arm now holds until it has settled
+    (`pick_episode.DETACH_SETTLE_S`)."""
+    import picksim
+
+    metrics = picksim.run_episode("orchard", seed=12401, robot="ur3", fruits=8).metrics
+    fruit = {f["name"]: f for f in metrics["fruit"]}
+    assert fruit["apple_0_1_1"]["picked"], fruit["apple_0_1_1"]["reason"]
+    assert metrics["fruits_picked"] == 8, [f["reason"] for f in metrics["fruit"]]
+    assert metrics["robot_obstacle_contacts"] == 0
