@@ -42,6 +42,20 @@ effort limit alone, the UR3 of example-robot-data (which carries the UR10's effo
 chatters (+-effort every step, "tracking error" stops in 8 of 30 picks)."""
 
 
+SERVO_STEP_S = 0.004
+"""The physics step the servos are sized for (`sim.world.TIMESTEP_S`; a test holds them equal)."""
+SERVO_DAMPING_STEPS = 1.8
+"""An arm servo's damping is at most this x its joint's inertia / SERVO_STEP_S (else 0.1 x its
+stiffness). MuJoCo integrates an actuator's damping implicitly only while its force is inside
+the effort limit; clamped, the damping acts explicitly, which is stable only below 2 I / dt. Above
+it a jolt that saturates the servo (the cup striking a fruit) starts a cycle of +-effort every
+step that keeps itself saturated: orchard seed 13402, UR3, sway 0.04, its pan and wrist 2
+chattered at +-2 rad/s for the rest of the episode, every motion stopped out of its tracking
+tube, the arm never got home and 12 fruit were not attempted (15/15 picked with the cap). On
+the UR5 it lowers wrist 3 (84 -> 30 N m s/rad) and the pan (450 -> 414); the UR3's and UR10's
+joints lighter than their efforts were sized for."""
+
+
 def _joint_inertias(robot: Robot) -> np.ndarray:
     """Diagonal of the joint-space inertia at the home pose, armature included."""
     q = robot.configuration(0.0, 0.0, 0.0)
@@ -50,14 +64,14 @@ def _joint_inertias(robot: Robot) -> np.ndarray:
 
 def _servo_gains(robot: Robot, joint_index: int, inertia: float) -> tuple[float, float]:
     """Position-servo stiffness and damping, sized from the joint's effort limit, an arm servo
-    capped at SERVO_MAX_RAD_S for its inertia."""
+    capped at SERVO_MAX_RAD_S for its inertia and its damping at SERVO_DAMPING_STEPS."""
     effort = robot.limits.effort[joint_index]
     name = robot.joint_names[joint_index]
     if name.startswith("base"):
         kp = 40.0 * effort
         return kp, 0.15 * kp
     kp = min(30.0 * effort, inertia * SERVO_MAX_RAD_S**2)
-    return kp, 0.1 * kp
+    return kp, min(0.1 * kp, SERVO_DAMPING_STEPS * inertia / SERVO_STEP_S)
 
 
 def _body_frames(model: pin.Model, geom_model: pin.GeometryModel) -> dict[int, int]:
