@@ -57,7 +57,31 @@ def _finite(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
+def non_finite(value, path: str = "") -> list[str]:
+    """The paths (`a.b[2].c`) of every float in `value` (nested dicts and lists) that is inf
+    or NaN: strict JSON has no such number, and metrics.json must be written."""
+    if isinstance(value, float):
+        return [] if np.isfinite(value) else [f"{path} = {value}"]
+    if isinstance(value, dict):
+        return [p for k, v in value.items() for p in non_finite(v, f"{path}.{k}" if path else k)]
+    if isinstance(value, list | tuple):
+        return [p for i, v in enumerate(value) for p in non_finite(v, f"{path}[{i}]")]
+    return []
+
+
 def episode_metrics(episode, sim_time_s: float, wall_time_s: float, tcp_path_m: float) -> dict:
+    """The metrics of a finished episode (see the module docstring). Raises ValueError naming
+    the metric when one is not finite (a defect: `picksim eval` then records the episode as an
+    error, with that line, and goes on; it used to stop the whole evaluation with a traceback
+    when the store could not write it: trellis seed 12300, `visit_plan.drive_s` = inf)."""
+    metrics = _metrics(episode, sim_time_s, wall_time_s, tcp_path_m)
+    bad = non_finite(metrics)
+    if bad:
+        raise ValueError(f"metrics not finite: {', '.join(bad)}")
+    return metrics
+
+
+def _metrics(episode, sim_time_s: float, wall_time_s: float, tcp_path_m: float) -> dict:
     outcomes = episode.outcomes
     picked = [o for o in outcomes if o.picked]
     reachable = sum(o.reachable for o in outcomes)
