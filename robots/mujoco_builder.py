@@ -42,18 +42,16 @@ effort limit alone, the UR3 of example-robot-data (which carries the UR10's effo
 chatters (+-effort every step, "tracking error" stops in 8 of 30 picks)."""
 
 
-SERVO_STEP_S = 0.004
-"""The physics step the servos are sized for (`sim.world.TIMESTEP_S`; a test holds them equal)."""
 SERVO_DAMPING_STEPS = 1.8
-"""An arm servo's damping is at most this x its joint's inertia / SERVO_STEP_S (else 0.1 x its
-stiffness). MuJoCo integrates an actuator's damping implicitly only while its force is inside
-the effort limit; clamped, the damping acts explicitly, which is stable only below 2 I / dt. Above
-it a jolt that saturates the servo (the cup striking a fruit) starts a cycle of +-effort every
-step that keeps itself saturated: orchard seed 13402, UR3, sway 0.04, its pan and wrist 2
-chattered at +-2 rad/s for the rest of the episode, every motion stopped out of its tracking
-tube, the arm never got home and 12 fruit were not attempted (15/15 picked with the cap). On
-the UR5 it lowers wrist 3 (84 -> 30 N m s/rad) and the pan (450 -> 414); the UR3's and UR10's
-joints lighter than their efforts were sized for."""
+"""An arm servo's damping is at most this x its joint's inertia / the spec's physics step
+(else 0.1 x its stiffness). MuJoCo integrates an actuator's damping implicitly only while its
+force is inside the effort limit; clamped, the damping acts explicitly, which is stable only
+below 2 I / dt. Above it a jolt that saturates the servo (the cup striking a fruit) starts a
+cycle of +-effort every step that keeps itself saturated: orchard seed 13402, UR3, sway 0.04,
+its pan and wrist 2 chattered at +-2 rad/s for the rest of the episode, every motion stopped
+out of its tracking tube, the arm never got home and 12 fruit were not attempted (15/15
+picked with the cap). On the UR5 it lowers wrist 3 (84 -> 30 N m s/rad) and the pan (450 ->
+414); the UR3's and UR10's joints lighter than their efforts were sized for."""
 
 
 def _joint_inertias(robot: Robot) -> np.ndarray:
@@ -62,16 +60,18 @@ def _joint_inertias(robot: Robot) -> np.ndarray:
     return np.diag(pin.crba(robot.model, robot.model.createData(), q)) + ARMATURE
 
 
-def _servo_gains(robot: Robot, joint_index: int, inertia: float) -> tuple[float, float]:
+def _servo_gains(robot: Robot, joint_index: int, inertia: float,
+                 step_s: float) -> tuple[float, float]:  # fmt: skip
     """Position-servo stiffness and damping, sized from the joint's effort limit, an arm servo
-    capped at SERVO_MAX_RAD_S for its inertia and its damping at SERVO_DAMPING_STEPS."""
+    capped at SERVO_MAX_RAD_S for its inertia and its damping at SERVO_DAMPING_STEPS for the
+    physics step `step_s`."""
     effort = robot.limits.effort[joint_index]
     name = robot.joint_names[joint_index]
     if name.startswith("base"):
         kp = 40.0 * effort
         return kp, 0.15 * kp
     kp = min(30.0 * effort, inertia * SERVO_MAX_RAD_S**2)
-    return kp, min(0.1 * kp, SERVO_DAMPING_STEPS * inertia / SERVO_STEP_S)
+    return kp, min(0.1 * kp, SERVO_DAMPING_STEPS * inertia / step_s)
 
 
 def _body_frames(model: pin.Model, geom_model: pin.GeometryModel) -> dict[int, int]:
@@ -124,7 +124,8 @@ def _add_geom(spec: mujoco.MjSpec, body, obj: pin.GeometryObject, local: pin.SE3
 
 
 def add_robot_to_spec(spec: mujoco.MjSpec, robot: Robot) -> None:
-    """Add bodies, joints, geoms, the TCP site, position actuators and SRDF contact exclusions."""
+    """Add bodies, joints, geoms, the TCP site, position actuators and SRDF contact exclusions.
+    Set the spec's timestep first: the servos' damping is sized for it (`SERVO_DAMPING_STEPS`)."""
     model, geom_model = robot.model, robot.geom_model
     frames = _body_frames(model, geom_model)
     inertias = _joint_inertias(robot)
@@ -197,7 +198,7 @@ def _add_joint(spec: mujoco.MjSpec, body, robot: Robot, j: int, inertias: np.nda
     joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
     joint.armature = ARMATURE
     joint.damping = [JOINT_DAMPING, 0.0, 0.0]
-    kp, kv = _servo_gains(robot, idx, float(inertias[idx]))
+    kp, kv = _servo_gains(robot, idx, float(inertias[idx]), float(spec.option.timestep))
     act = spec.add_actuator(name=name, target=name)
     act.trntype = mujoco.mjtTrn.mjTRN_JOINT
     act.set_to_position(kp=kp, kv=kv)

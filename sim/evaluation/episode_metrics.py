@@ -25,8 +25,7 @@
                        fruit picked from one stance), `drive_s` (its estimated driving time in
                        the chosen order) and `nearest_drive_s` (nearest-first over the same
                        stances and costs): what the order itself is worth by the planner's
-                       own estimate, beside what the episode then measures (None where an
-                       estimate is not finite);
+                       own estimate, beside what the episode then measures;
 - `safety_net_hits`    planner queries ended by the wall-clock safety net instead of their work
                        budget (their outcome, unlike every other, depends on the machine).
 """
@@ -47,14 +46,8 @@ def _ratio(num: int, den: int) -> float | None:
 def _plan(plan) -> dict:
     if plan is None:  # the same keys, so that every order's results share their columns
         return {"stances": None, "drive_s": None, "nearest_drive_s": None}
-    return {"stances": len(plan.groups), "drive_s": _finite(plan.drive_s),
-            "nearest_drive_s": _finite(plan.nearest_drive_s)}  # fmt: skip
-
-
-def _finite(x: float) -> float | None:
-    """x, or None where it is not finite (strict JSON has no inf: metrics.json and the
-    evaluation's store could not be written)."""
-    return float(x) if np.isfinite(x) else None
+    return {"stances": len(plan.groups), "drive_s": float(plan.drive_s),
+            "nearest_drive_s": float(plan.nearest_drive_s)}  # fmt: skip
 
 
 def non_finite(value, path: str = "") -> list[str]:

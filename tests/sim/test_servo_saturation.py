@@ -8,14 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from picksim.robots.mujoco_builder import SERVO_STEP_S, add_robot_to_spec
+from picksim.robots.mujoco_builder import add_robot_to_spec
 from picksim.robots.robot import load_robot
 from picksim.robots.ur_source import UR_MODELS
 from picksim.sim.world import TIMESTEP_S
-
-
-def test_the_servos_are_sized_for_the_world_s_step():
-    assert SERVO_STEP_S == TIMESTEP_S
 
 
 @pytest.mark.parametrize("name", UR_MODELS)
