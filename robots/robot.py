@@ -81,6 +81,27 @@ class Robot:
         arm_q = self.home_arm_q if arm is None else np.asarray(arm, dtype=float)
         return np.concatenate([[x, y, yaw], arm_q])
 
+    def arm_turned_toward(
+        self, arm_q: np.ndarray, reference: np.ndarray | None = None, min_gain: float = 0.0
+    ) -> np.ndarray:
+        """Arm joints `arm_q` with whole turns (2 pi) added to each joint whose range spans
+        more than a turn, to the equivalent inside its limits nearest `reference` (arm joints;
+        home by default), where that brings the joint more than `min_gain` (rad) nearer.
+
+        Every link is placed exactly as at `arm_q` (a revolute joint's 2 pi equivalents are one
+        placement), so every collision verdict is the same; only the joint travel to get there
+        differs. IK converges to whichever equivalent its descent meets: a wrist at 4.26 rad
+        where home has -1.57 is a 5.8 rad turn away, and the same placement at -2.02 is 0.45.
+        Shelf 12600: the arm had no path from home to the first (two planners, 60 s of OMPL),
+        and one in 0.1 s to the second."""
+        arm_q = np.asarray(arm_q, dtype=float)
+        ref = self.home_arm_q if reference is None else np.asarray(reference, dtype=float)
+        lo, hi = self.limits.lower[self.arm_slice], self.limits.upper[self.arm_slice]
+        moved = arm_q + 2 * np.pi * np.round((ref - arm_q) / (2 * np.pi))
+        gain = np.abs(arm_q - ref) - np.abs(moved - ref)
+        turnable = hi - lo > 2 * np.pi + 1e-6  # not a +-pi elbow (its limits rounded up)
+        return np.where(turnable & (moved >= lo) & (moved <= hi) & (gain > min_gain), moved, arm_q)
+
     def tcp_pose(self, q: np.ndarray, data: pin.Data | None = None) -> pin.SE3:
         """World pose of the TCP (suction cup face; z axis = approach direction)."""
         data = data or self.model.createData()

@@ -136,7 +136,9 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude,
     base_top = spheres.centers["mobile_base"][:, 2] + spheres.radii["mobile_base"]
     floor_z = max(center[2] + half[2], float(base_top.max())) + COLUMN_CLEARANCE_M
     # Seeds: where the arm is, and home facing backwards (pan turned by pi: the bin behind
-    # the mount is an easy reach); of their free poses the one the arm reaches soonest.
+    # the mount is an easy reach); of their free poses, each turned to its 2 pi equivalents
+    # nearest where the arm is (`Robot.arm_turned_toward`: the same placement), the one the
+    # arm reaches soonest.
     home = planner.home
     seeds = [np.asarray(q, float)] + [
         robot.configuration(q[0], q[1], q[2], home + [pan, 0, 0, 0, 0, 0])
@@ -167,7 +169,7 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude,
         found = []
         for seed in seeds:
             res = planner.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=4)
-            arm = res.q[robot.arm_slice]
+            arm = robot.arm_turned_toward(res.q[robot.arm_slice], here)
             if res.ok and checker.valid(arm[None])[0] and not _excluded(arm, exclude):
                 found.append(arm)
         if found:
@@ -183,7 +185,7 @@ def _drop_at(planner, q, hanging, fruit, rng, payload, spot, exclude,
             seed = q.copy()
             seed[robot.arm_slice] = rng.uniform(-np.pi, np.pi, 6)
             res = planner.ik.solve(IKTarget(tcp, axis=down), seed, rng=rng, n_seeds=1)
-            arm = res.q[robot.arm_slice]
+            arm = robot.arm_turned_toward(res.q[robot.arm_slice], here)
             if res.ok and checker.valid(arm[None])[0] and not _excluded(arm, exclude):
                 found.append(arm)
         if found:

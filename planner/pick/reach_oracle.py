@@ -81,6 +81,7 @@ from picksim.planner.pick.stance import (
     arm_seeds,
     check_candidate,
     pregrasp_and_contact,
+    toward_home,
 )
 from picksim.robots.ik import IKTarget
 from picksim.robots.robot import Robot
@@ -341,11 +342,12 @@ class ReachOracle:
             if not res.ok:  # IKSolver has the last word on what a solution is
                 st.reasons[NO_IK] += 1
                 continue
-            qkey = tuple(np.round(res.q, 4))
+            q = toward_home(self.robot, res.q)
+            qkey = tuple(np.round(q, 4))
             if qkey in st.seen:  # another seed converged to a configuration already judged
                 st.reasons[st.seen[qkey]] += 1
                 continue
-            verified.append((k, res.q, qkey))
+            verified.append((k, q, qkey))
         for k, q, qkey in self._line_survivors(batch, verified, st):
             level, bearing, tilt, axis, base, arm, pre, contact = batch[k]
             # The cheap tests first (remembered: check_candidate asks them again for free).

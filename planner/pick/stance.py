@@ -145,9 +145,10 @@ def find_stay_stance(
                     ik_failures += 1
                     reason = f"no IK solution for the pre-grasp ({res.reason})"
                     continue
+                q = toward_home(robot, res.q)
                 line, why = check_candidate(
                     solver,
-                    res.q,
+                    q,
                     contact,
                     axis,
                     checker,
@@ -159,9 +160,19 @@ def find_stay_stance(
                 if line is None:
                     reason = why
                     continue
-                arm_motion = float(np.linalg.norm(res.q[robot.arm_slice] - robot.home_arm_q))
-                return Stance(res.q, line, axis, contact, ARM_WEIGHT * arm_motion, tried)
+                arm_motion = float(np.linalg.norm(q[robot.arm_slice] - robot.home_arm_q))
+                return Stance(q, line, axis, contact, ARM_WEIGHT * arm_motion, tried)
     return StanceFailure(reason, tried, ik_failures)
+
+
+def toward_home(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """The whole-body configuration q with its arm turned to the 2 pi equivalents nearest home
+    (`Robot.arm_turned_toward`): a stance's pre-grasp is reached from home (the stance's
+    tests ask for that path), and the same placement a turn farther off can sit where the
+    arm planner finds no way in (shelf 12600, a wrist at 4.26 rad for -2.02)."""
+    q = np.array(q, dtype=float)
+    q[robot.arm_slice] = robot.arm_turned_toward(q[robot.arm_slice])
+    return q
 
 
 def pregrasp_and_contact(
@@ -291,7 +302,7 @@ def find_stance(
                 ik_failures += 1
                 reason = f"no IK solution for the pre-grasp ({res.reason})"
                 continue
-            q = res.q
+            q = toward_home(robot, res.q)
             line, why = check_candidate(
                 solver, q, contact, axis, checker, base_ok, drive_check, arm_check, line_check
             )

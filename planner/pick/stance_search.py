@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import zlib
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -19,6 +20,7 @@ import pinocchio as pin
 from picksim.planner.collision.environment import points_clearance
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick.base_footprint import WholeBodyChecker
+from picksim.planner.pick.batch_ik import solve_axis
 from picksim.planner.pick.stance import (
     ARM_WEIGHT,
     Stance,
@@ -27,7 +29,9 @@ from picksim.planner.pick.stance import (
     find_stance,
     find_stay_stance,
     pregrasp_and_contact,
+    toward_home,
 )
+from picksim.robots.ik import IKTarget
 from picksim.scenes.model import Fruit
 
 NO_HOME_PATH = "no arm path from home to the pre-grasp"
@@ -42,6 +46,17 @@ unreachable after 3000, where `picksim reach` finds its stance after 7648 solves
 seeds); 15000 finds and picks it; the other 29 episodes of `picksim eval` over the five
 generators, seeds 10600:10606, 8 fruit, are unchanged (a search that fails costs ~0.1 ms a
 solve more)."""
+
+
+OTHER_ARM_SEEDS = 24
+"""When the wide search's stance has no arm path from home, arm-only IK from this many seeds
+looks for the pre-grasp's other arm branches, the base where it stands; of them up to
+OTHER_ARMS_TRIED (nearest home first, `_other_arms`) are judged by every test. Trellis 11202
+tomato_0_7 (pan -0.40) and shelf 14202 orange_0_1_3 (UR3, pan -2.96): no path from home to the
+branch the oracle's IK met, one to another branch (pan -2.83; -0.44) of the same pre-grasp."""
+OTHER_ARMS_TRIED = 3
+OTHER_ARM_APART_RAD = 0.2
+"""Two arm solutions whose first five joints are all this close are one branch."""
 
 
 RETREAT_CLEARANCE_M = 0.002
@@ -261,15 +276,56 @@ class StanceSearch:
             return StanceFailure(failure.reason, tried, failure.ik_failures)
         pos = np.asarray(fruit.pos, dtype=float)
         _, contact = pregrasp_and_contact(pos, fruit.radius, found.axis)
+
         # the last candidate there is: its arm path from home is planned on RETRY_EFFORT x the
         # budget, as every stage's second try (shelf seed 9001: the oracle's stance for
         # orange_0_0_3 was refused for "no arm path from home (budget_exhausted)" at 1 x)
-        line, why = check_candidate(
-            self.ik, found.q, contact, found.axis, tests.checker, self.base.base_ok,
-            lambda stance_q: tests.drive(stance_q, RETRY_EFFORT), tests.arm, tests.line,
-        )  # fmt: skip
-        if line is None:  # the oracle's tests, plus the arm path from home (`drive_check`)
+        def judged(q: np.ndarray) -> tuple[np.ndarray | None, str]:
+            return check_candidate(
+                self.ik, q, contact, found.axis, tests.checker, self.base.base_ok,
+                lambda stance_q: tests.drive(stance_q, RETRY_EFFORT), tests.arm, tests.line,
+            )  # fmt: skip
+
+        q = found.q
+        line, why = judged(q)  # the oracle's tests, plus the arm path from home (`drive_check`)
+        if line is None and NO_HOME_PATH in why:
+            for other in self._other_arms(fruit, found.q, found.axis, tests.checker):
+                line, _ = judged(other)
+                if line is not None:
+                    q = other
+                    break
+        if line is None:
             return StanceFailure(f"wide search: {why}", tried, failure.ik_failures,
                                  NO_HOME_PATH in why)  # fmt: skip
-        arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - self.robot.home_arm_q))
-        return Stance(found.q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)
+        arm_motion = float(np.linalg.norm(q[self.robot.arm_slice] - self.robot.home_arm_q))
+        return Stance(q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)
+
+    def _other_arms(
+        self, fruit: Fruit, q: np.ndarray, axis: np.ndarray, checker: WholeBodyChecker
+    ) -> list[np.ndarray]:
+        """Other arm branches for the pre-grasp of whole-body q, the base where q has it, that
+        `checker` finds free: up to OTHER_ARMS_TRIED, nearest home first, from OTHER_ARM_SEEDS
+        arm-only IK solves (seeds uniform in +-pi from a Generator of the scene seed and the
+        fruit's name), told apart by their first five joints (the cup's roll, wrist 3, is
+        free)."""
+        robot, arm = self.robot, self.robot.arm_slice
+        pre, _ = pregrasp_and_contact(np.asarray(fruit.pos, dtype=float), fruit.radius, axis)
+        rng = np.random.default_rng([self.seed, zlib.crc32(fruit.name.encode()), 1])
+        seen = [q[arm][:5]]
+        out = []
+        for _ in range(OTHER_ARM_SEEDS):
+            seed = np.asarray(q, dtype=float).copy()
+            seed[arm] = rng.uniform(-np.pi, np.pi, 6)
+            res = solve_axis(self.ik, IKTarget(pre, axis=axis), seed, mode="arm", rng=rng,
+                             n_seeds=1)  # fmt: skip
+            if not res.ok:
+                continue
+            other = toward_home(robot, res.q)
+            if not checker.valid(other[None])[0]:
+                continue
+            if any(np.max(np.abs(other[arm][:5] - s)) < OTHER_ARM_APART_RAD for s in seen):
+                continue
+            seen.append(other[arm][:5])
+            out.append(other)
+        out.sort(key=lambda c: float(np.linalg.norm(c[arm] - robot.home_arm_q)))
+        return out[:OTHER_ARMS_TRIED]

@@ -55,8 +55,8 @@ class BinDrops:
                 backed = back_off()
                 if backed:
                     return f"{reason}; then {backed}"
-                home = self.motion.move_arm(self.planner.home, out, None, "home with the fruit",
-                                            payload, effort)  # fmt: skip
+                home = self.motion.move_arm(self.motion.home_here(), out, None,
+                                            "home with the fruit", payload, effort)  # fmt: skip
                 if home:
                     return f"{reason}; then {home}"
             for _ in range(DROP_TRIES):

@@ -111,13 +111,18 @@ def blend(
 ) -> Blend | None:
     """The drive from q to `base_goal` with the fold (when the arm is not at `travel`, the arm
     joints it drives in: home unless given) and, when `pregrasp` (arm joints) is given, the
-    unfold to it, starting as early as `overlaps` allow; None when a path cannot be planned
-    or the combined motion fails the whole-body check. The base path is the one planned with
-    the arm home (the stance search's); the combined check judges it with the arm where it
-    really is."""
+    unfold to it, starting as early as `overlaps` allow (home and the pre-grasp each taken at
+    the 2 pi equivalents nearest where the arm comes from: `GuardedMotion.turned`); None
+    when a path cannot be planned or the combined motion fails the whole-body check. The
+    base path is the one planned with the arm home (the stance search's); the combined check
+    judges it with the arm where it really is."""
     robot, planner = motion.robot, motion.planner
     arm, base = robot.arm_slice, robot.base_slice
-    travel = np.asarray(planner.home if travel is None else travel, dtype=float)
+    if travel is None:  # home, at the 2 pi equivalents nearest the arm (the same placement)
+        travel = motion.turned(planner.home, q[arm])
+    travel = np.asarray(travel, dtype=float)
+    if pregrasp is not None:  # and the pre-grasp at those nearest where the arm drives
+        pregrasp = motion.turned(pregrasp, travel)
     others = motion.others()
     folded = np.asarray(q, dtype=float).copy()
     folded[arm] = planner.home

@@ -44,6 +44,14 @@ TRACKING_TUBE_RAD = 0.05
 """A joint this far from its command (7 mrad is usual) has left the checked path (blocked or
 pushed): the motion stops as at a contact."""
 
+TURN_MIN_GAIN_RAD = 0.5
+"""A motion's goal is taken a whole turn (2 pi) round on a joint, to the same placement nearer
+where the arm is (`GuardedMotion.turned`), only where that saves more than this much of the
+joint's travel. Shelf 14000 (sway 0.02): after a drop with wrist 2 at +1.57, home's wrist 2
+(-1.57) is half a turn off either way; rounding took 4.71, to which the arm planner found no
+path, where it found one to -1.57 at once. A turn that saves less is not worth leaving the
+joints the stance search planned its paths for."""
+
 
 def executed(traj: Trajectory, duration_s: float) -> np.ndarray:
     """The samples of `traj` up to the first one after `duration_s`: the part a motion stopped
@@ -84,6 +92,19 @@ class GuardedMotion:
         self.escapes = 0
         self.base_drives = 0  # drives executed (not the stances where the base stayed)
         self.tracking_error_max = 0.0
+
+    def turned(self, arm_goal: np.ndarray, arm_from: np.ndarray | None = None) -> np.ndarray:
+        """`arm_goal` with each joint a whole turn round where that reaches the same
+        placement more than TURN_MIN_GAIN_RAD nearer `arm_from` (where the arm is, by default):
+        `Robot.arm_turned_toward`. A drop leaves the pan near +-pi (the bin is behind the
+        mount), and a pre-grasp taken nearest home can sit a needless turn of the pan or a
+        wrist away from it: orchard 10041, 8 of its 57 free arm motions went a turn round."""
+        here = self.exec.q()[self.robot.arm_slice] if arm_from is None else arm_from
+        return self.robot.arm_turned_toward(arm_goal, here, TURN_MIN_GAIN_RAD)
+
+    def home_here(self) -> np.ndarray:
+        """Home's arm joints, `turned` toward where the arm is: the arm's way home."""
+        return self.turned(self.planner.home)
 
     def guard(self, extra=None):
         """A stop test for one motion: the first unexpected robot contact (MuJoCo's) ends it

@@ -70,8 +70,9 @@ class NearFruitMotions:
         line, why = self.planner.checked_line(q0, aim, axis, self.others(), fruit)
         if line is None:  # the base stopped a few mm off the stance: try the stance's own line
             arm = self.robot.arm_slice
-            alt = np.tile(q0, (len(stance.approach), 1))
-            alt[:, arm] = stance.approach[:, arm]
+            alt = np.tile(q0, (len(stance.approach), 1))  # turned as the arm reached it
+            turns = self.motion.turned(stance.q_pregrasp[arm]) - stance.q_pregrasp[arm]
+            alt[:, arm] = stance.approach[:, arm] + turns
             checker = self.planner.arm_checker(q0, self.others(), fruit)
             ok = checker.edges_valid(alt[:-1, arm], alt[1:, arm], DEFAULT_EDGE_RESOLUTION_RAD)
             if not np.all(ok):

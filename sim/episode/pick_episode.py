@@ -143,6 +143,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
 
     def _at_home(self) -> bool:
         arm = self.exec.q()[self.robot.arm_slice]
+        arm = self.robot.arm_turned_toward(arm)  # home's placement at any equivalent
         return bool(np.max(np.abs(arm - self.planner.home)) < 1e-2)
 
     def _payload(self, fruit: Fruit) -> Payload:
@@ -262,9 +263,9 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         elif inside and any(f.name != fruit.name for f in self._remaining):
             self._from_drop = True  # the arm folds home during the next drive (`_drive`)
         else:
-            reason = self.motion.move_arm(self.planner.home, out, None, "home")
+            reason = self.motion.move_arm(self.motion.home_here(), out, None, "home")
             if "arm planning failed" in reason:  # as every stage: once more on a larger budget
-                reason = self.motion.move_arm(self.planner.home, out, None, "home", None,
+                reason = self.motion.move_arm(self.motion.home_here(), out, None, "home", None,
                                               RETRY_EFFORT)  # fmt: skip
             if not reason:
                 self.motion.arm_history.clear()
@@ -297,7 +298,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         scratch = FruitOutcome(fruit.name if fruit is not None else "recover")
         reason = ""
         while not self._at_home():
-            reason = self.motion.move_arm(self.planner.home, scratch, None, "recover")
+            reason = self.motion.move_arm(self.motion.home_here(), scratch, None, "recover")
             if not reason:
                 break
             if not self.motion.arm_history:
@@ -330,15 +331,16 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
     def _to_pregrasp(self, stance: Stance, out: FruitOutcome) -> str:
         """The arm to the stance's pre-grasp; from the last drop, if the arm is still there
         (a shared stance), else from home. A drop with no path there goes home first (the
-        stance's tests guarantee a path from home)."""
+        stance's tests guarantee a path from home). The pre-grasp is taken at its 2 pi
+        equivalents nearest where the arm is (`GuardedMotion.turned`)."""
         goal = stance.q_pregrasp[self.robot.arm_slice]
-        reason = self.motion.move_arm(goal, out, None, "pregrasp")
+        reason = self.motion.move_arm(self.motion.turned(goal), out, None, "pregrasp")
         if reason and "planning failed" in reason and not self._at_home():
             self._event(f"{reason}; going home first", "WARN")
-            reason = self.motion.move_arm(self.planner.home, out, None, "home")
+            reason = self.motion.move_arm(self.motion.home_here(), out, None, "home")
             if not reason:
                 self.motion.arm_history.clear()
-                reason = self.motion.move_arm(goal, out, None, "pregrasp")
+                reason = self.motion.move_arm(self.motion.turned(goal), out, None, "pregrasp")
         return reason
 
     def _folded_q(self) -> np.ndarray:

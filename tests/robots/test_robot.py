@@ -62,3 +62,36 @@ def test_tcp_points_out_of_the_tool(robot):
     offset = tcp.translation - tool0.translation
     assert np.linalg.norm(offset) == pytest.approx(0.12)
     assert offset @ tcp.rotation[:, 2] == pytest.approx(0.12)
+
+
+@pytest.mark.parametrize("arm_name", ["ur3", "ur5", "ur10"])
+def test_an_arm_turned_toward_a_reference_keeps_every_placement(arm_name):
+    """Whole turns on the joints whose range spans more than one: every frame where it was
+    (Pinocchio's forward kinematics), every joint in its limits and within half a turn of the
+    reference where a turn fits, the others (the +-pi elbow) as they were."""
+    import pinocchio as pin
+
+    from picksim.robots.robot import load_robot
+
+    robot = load_robot(arm_name)
+    arm = robot.arm_slice
+    lo, hi = robot.limits.lower[arm], robot.limits.upper[arm]
+    wide = hi - lo > 2 * np.pi + 1e-6
+    assert wide.sum() == 5 and not wide[2]  # every joint but the elbow (+-pi)
+    rng = np.random.default_rng(7)
+    data_a, data_b = robot.model.createData(), robot.model.createData()
+    for _ in range(200):
+        q = robot.configuration(*rng.uniform(-1, 1, 3), rng.uniform(lo, hi))
+        ref = rng.uniform(-np.pi, np.pi, 6)
+        turned = q.copy()
+        turned[arm] = robot.arm_turned_toward(q[arm], ref)
+        steps = (turned[arm] - q[arm]) / (2 * np.pi)
+        assert np.allclose(steps, np.round(steps)) and np.all(steps[~wide] == 0)
+        assert np.all((turned[arm] >= lo) & (turned[arm] <= hi))
+        assert np.all(np.abs(turned[arm] - ref)[wide] <= np.pi + 1e-9)
+        pin.framesForwardKinematics(robot.model, data_a, q)
+        pin.framesForwardKinematics(robot.model, data_b, turned)
+        for a, b in zip(data_a.oMf, data_b.oMf):
+            assert np.allclose(a.homogeneous, b.homogeneous, atol=1e-9)
+    home = robot.arm_turned_toward(robot.home_arm_q + 2 * np.pi * np.array([1, 0, 0, 1, -1, 0]))
+    assert np.allclose(home, robot.home_arm_q)  # home by default

@@ -112,3 +112,22 @@ def test_the_way_back_with_the_fruit_held_lifts_it_clear_of_its_board(robot):
         gaps.append(min(_coal_distance(at, fruit.radius, p) for p in scene.primitives))
     assert gaps[-1] < 0.002  # it hangs that close to its board
     assert gaps[0] >= 0.01 - 1e-4 and min(gaps) >= gaps[-1] - 2e-4
+
+
+def test_a_drop_is_taken_at_the_turns_nearest_where_the_arm_is(robot):
+    """The drop pose's joints are the 2 pi equivalents nearest the arm's (the same placement,
+    the least travel): the arm here with its shoulder lift and wrist 1 a turn off home (one
+    placement with home) is not sent a turn back round to drop."""
+    scene = generators.generate("orchard", SEED)
+    planner = PickPlanner(robot, scene, "de-astar", SEED)
+    fruit = next(f for f in scene.fruit if f.name == "apple_1_1_0")
+    start = scene.base_start
+    here = planner.home + 2 * np.pi * np.array([0, 1, 0, 1, 0, 0])
+    q = robot.configuration(start.x, start.y, start.yaw, here)
+    payload = Payload((0.0, 0.0, 0.165), fruit.radius)
+    rng = np.random.default_rng(0)
+    arm = planner.drop_configuration(q, list(scene.fruit), fruit, rng, payload)
+    assert arm is not None
+    lo, hi = robot.limits.lower[robot.arm_slice], robot.limits.upper[robot.arm_slice]
+    wide = hi - lo > 2 * np.pi + 1e-6
+    assert np.all(np.abs(arm - here)[wide] <= np.pi), np.round(arm - here, 2)
