@@ -27,6 +27,12 @@ from picksim.robots.pinocchio_model import (
 from picksim.robots.sphere_model import SphereModel, load_sphere_model
 from picksim.robots.srdf import disabled_collision_pairs
 
+TURN_LIMIT_MARGIN_RAD = 0.25
+"""`Robot.arm_turned_toward` takes no equivalent this close to a joint limit: a goal there is
+one the servo overshoots past the limit. Orchard 10030: home's pan taken a turn round, at 2 pi
+(the limit), was reached at 6.2832 rad, and the arm planner refused that start as outside the
+limits (two fruit failed at their pre-grasp). So home's pan and wrist 3 (0 rad) never turn."""
+
 HOME_ARM_Q = np.array(builtin_arm(DEFAULT_ROBOT).home_q)
 """The UR5's folded home pose (every robot has its own: `Robot.home_arm_q`)."""
 
@@ -85,8 +91,9 @@ class Robot:
         self, arm_q: np.ndarray, reference: np.ndarray | None = None, min_gain: float = 0.0
     ) -> np.ndarray:
         """Arm joints `arm_q` with whole turns (2 pi) added to each joint whose range spans
-        more than a turn, to the equivalent inside its limits nearest `reference` (arm joints;
-        home by default), where that brings the joint more than `min_gain` (rad) nearer.
+        more than a turn, to the equivalent nearest `reference` (arm joints; home by default),
+        where that brings the joint more than `min_gain` (rad) nearer and stays inside its
+        limits by TURN_LIMIT_MARGIN_RAD.
 
         Every link is placed exactly as at `arm_q` (a revolute joint's 2 pi equivalents are one
         placement), so every collision verdict is the same; only the joint travel to get there
@@ -100,7 +107,8 @@ class Robot:
         moved = arm_q + 2 * np.pi * np.round((ref - arm_q) / (2 * np.pi))
         gain = np.abs(arm_q - ref) - np.abs(moved - ref)
         turnable = hi - lo > 2 * np.pi + 1e-6  # not a +-pi elbow (its limits rounded up)
-        return np.where(turnable & (moved >= lo) & (moved <= hi) & (gain > min_gain), moved, arm_q)
+        inside = (moved >= lo + TURN_LIMIT_MARGIN_RAD) & (moved <= hi - TURN_LIMIT_MARGIN_RAD)
+        return np.where(turnable & inside & (gain > min_gain), moved, arm_q)
 
     def tcp_pose(self, q: np.ndarray, data: pin.Data | None = None) -> pin.SE3:
         """World pose of the TCP (suction cup face; z axis = approach direction)."""

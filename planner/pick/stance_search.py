@@ -289,11 +289,14 @@ class StanceSearch:
         q = found.q
         line, why = judged(q)  # the oracle's tests, plus the arm path from home (`drive_check`)
         if line is None and NO_HOME_PATH in why:
-            for other in self._other_arms(fruit, found.q, found.axis, tests.checker):
+            others = self._other_arms(fruit, found.q, found.axis, tests.checker)
+            for other in others:
                 line, _ = judged(other)
                 if line is not None:
                     q = other
                     break
+            else:
+                why += f"; nor from {len(others)} other arm branches" if others else ""
         if line is None:
             return StanceFailure(f"wide search: {why}", tried, failure.ik_failures,
                                  NO_HOME_PATH in why)  # fmt: skip

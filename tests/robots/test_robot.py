@@ -68,10 +68,11 @@ def test_tcp_points_out_of_the_tool(robot):
 def test_an_arm_turned_toward_a_reference_keeps_every_placement(arm_name):
     """Whole turns on the joints whose range spans more than one: every frame where it was
     (Pinocchio's forward kinematics), every joint in its limits and within half a turn of the
-    reference where a turn fits, the others (the +-pi elbow) as they were."""
+    reference where that equivalent keeps TURN_LIMIT_MARGIN_RAD from the limits, the others
+    (the +-pi elbow, or an equivalent by a limit) as they were."""
     import pinocchio as pin
 
-    from picksim.robots.robot import load_robot
+    from picksim.robots.robot import TURN_LIMIT_MARGIN_RAD, load_robot
 
     robot = load_robot(arm_name)
     arm = robot.arm_slice
@@ -88,10 +89,17 @@ def test_an_arm_turned_toward_a_reference_keeps_every_placement(arm_name):
         steps = (turned[arm] - q[arm]) / (2 * np.pi)
         assert np.allclose(steps, np.round(steps)) and np.all(steps[~wide] == 0)
         assert np.all((turned[arm] >= lo) & (turned[arm] <= hi))
-        assert np.all(np.abs(turned[arm] - ref)[wide] <= np.pi + 1e-9)
+        nearest = q[arm] + 2 * np.pi * np.round((ref - q[arm]) / (2 * np.pi))
+        near_limit = np.minimum(nearest - lo, hi - nearest) < TURN_LIMIT_MARGIN_RAD
+        assert np.all(np.abs(turned[arm] - ref)[wide & ~near_limit] <= np.pi + 1e-9)
+        assert np.all((turned[arm] == q[arm])[near_limit])
         pin.framesForwardKinematics(robot.model, data_a, q)
         pin.framesForwardKinematics(robot.model, data_b, turned)
         for a, b in zip(data_a.oMf, data_b.oMf):
             assert np.allclose(a.homogeneous, b.homogeneous, atol=1e-9)
-    home = robot.arm_turned_toward(robot.home_arm_q + 2 * np.pi * np.array([1, 0, 0, 1, -1, 0]))
+    home = robot.arm_turned_toward(robot.home_arm_q + 2 * np.pi * np.array([0, 1, 0, 1, 1, 0]))
     assert np.allclose(home, robot.home_arm_q)  # home by default
+    # home's pan and wrist 3 (0 rad) a turn round would sit on their limits (+-2 pi): a goal
+    # the servo overshoots past the limit, so they stay where they are
+    far = robot.arm_turned_toward(robot.home_arm_q, np.array([5.0, -2.2, 2.3, -1.67, -1.57, 5.0]))
+    assert np.array_equal(far, robot.home_arm_q)
