@@ -267,8 +267,9 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
             if "arm planning failed" in reason:  # as every stage: once more on a larger budget
                 reason = self.motion.move_arm(self.motion.home_here(), out, None, "home", None,
                                               RETRY_EFFORT)  # fmt: skip
-            if "arm planning failed" in reason:  # the fruit let go: back the way the arm came
-                self._event(f"{fruit.name}: {reason}; retracing the way to the drop", "WARN")
+            if "arm planning failed" in reason:  # the fruit let go: home as after a failure
+                self._event(f"{fruit.name}: {reason}; bringing the arm home as after a"
+                            " failed pick (planned again, else retraced)", "WARN")  # fmt: skip
                 reason = self.recover(None)
             if not reason:
                 self.motion.arm_history.clear()
