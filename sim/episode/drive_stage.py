@@ -38,7 +38,7 @@ class DriveStage:
                 planned = blend(self.motion, q, goal, unfold, travel, overlaps)
                 if planned is not None:
                     return self._run_blend(planned, out, what)
-            reason = self.motion.move_arm(self.motion.turned(self.planner.home), out, None, "home")
+            reason = self.motion.move_arm(self.motion.home_here(), out, None, "home")
             if reason:
                 return reason
             self.motion.arm_history.clear()
