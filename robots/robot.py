@@ -87,6 +87,13 @@ class Robot:
         arm_q = self.home_arm_q if arm is None else np.asarray(arm, dtype=float)
         return np.concatenate([[x, y, yaw], arm_q])
 
+    @cached_property
+    def turnable(self) -> np.ndarray:
+        """Which arm joints span more than a whole turn, so that a turn (2 pi) round stays in
+        range: on the UR arms all but the +-pi elbow (its limits rounded up past pi)."""
+        lo, hi = self.limits.lower[self.arm_slice], self.limits.upper[self.arm_slice]
+        return hi - lo > 2 * np.pi + 1e-6
+
     def arm_turned_toward(
         self, arm_q: np.ndarray, reference: np.ndarray | None = None, min_gain: float = 0.0
     ) -> np.ndarray:
@@ -106,9 +113,8 @@ class Robot:
         lo, hi = self.limits.lower[self.arm_slice], self.limits.upper[self.arm_slice]
         moved = arm_q + 2 * np.pi * np.round((ref - arm_q) / (2 * np.pi))
         gain = np.abs(arm_q - ref) - np.abs(moved - ref)
-        turnable = hi - lo > 2 * np.pi + 1e-6  # not a +-pi elbow (its limits rounded up)
         inside = (moved >= lo + TURN_LIMIT_MARGIN_RAD) & (moved <= hi - TURN_LIMIT_MARGIN_RAD)
-        return np.where(turnable & inside & (gain > min_gain), moved, arm_q)
+        return np.where(self.turnable & inside & (gain > min_gain), moved, arm_q)
 
     def tcp_pose(self, q: np.ndarray, data: pin.Data | None = None) -> pin.SE3:
         """World pose of the TCP (suction cup face; z axis = approach direction)."""

@@ -79,6 +79,7 @@ def test_an_arm_turned_toward_a_reference_keeps_every_placement(arm_name):
     lo, hi = robot.limits.lower[arm], robot.limits.upper[arm]
     wide = hi - lo > 2 * np.pi + 1e-6
     assert wide.sum() == 5 and not wide[2]  # every joint but the elbow (+-pi)
+    assert np.array_equal(robot.turnable, wide)
     rng = np.random.default_rng(7)
     data_a, data_b = robot.model.createData(), robot.model.createData()
     for _ in range(200):

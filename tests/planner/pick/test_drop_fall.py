@@ -128,6 +128,4 @@ def test_a_drop_is_taken_at_the_turns_nearest_where_the_arm_is(robot):
     rng = np.random.default_rng(0)
     arm = planner.drop_configuration(q, list(scene.fruit), fruit, rng, payload)
     assert arm is not None
-    lo, hi = robot.limits.lower[robot.arm_slice], robot.limits.upper[robot.arm_slice]
-    wide = hi - lo > 2 * np.pi + 1e-6
-    assert np.all(np.abs(arm - here)[wide] <= np.pi), np.round(arm - here, 2)
+    assert np.all(np.abs(arm - here)[robot.turnable] <= np.pi), np.round(arm - here, 2)

@@ -55,24 +55,28 @@ def test_the_wide_search_finds_what_the_usual_candidates_miss(setup, monkeypatch
     assert np.linalg.norm(tip - np.array(fruit.pos)) < fruit.radius + 0.01
 
 
+def _stance_from_start(scene_name: str, seed: int, fruit_name: str):
+    """`PickPlanner.stance` for one fruit from the scene's start pose, every fruit hanging."""
+    robot, scene = load_robot(), generate(scene_name, seed)
+    fruit = next(f for f in scene.fruit if f.name == fruit_name)
+    b = scene.base_start
+    planner = PickPlanner(robot, scene, "de-astar", seed)
+    hanging = list(scene.fruit)
+    found = planner.stance(fruit, robot.configuration(b.x, b.y, b.yaw), hanging,
+                           np.random.default_rng(0))  # fmt: skip
+    return robot, planner, hanging, found
+
+
 def test_a_pre_grasp_is_taken_at_the_turns_the_arm_reaches_from_home():
     """Shelf seed 12600, orange_0_0_1, from the start pose, every fruit hanging: the wide
     search's IK met the pre-grasp with wrist 2 at 4.26 rad (home: -1.57), a placement from
     which the arm planner found no path home (nor did RRT-Connect, nor OMPL in 60 s), and the
     fruit, reachable, was missed. The same placement at -2.02 rad has a path: the stance's
     arm is taken at the 2 pi equivalents nearest home (`Robot.arm_turned_toward`)."""
-    robot, scene = load_robot(), generate("shelf", 12600)
-    fruit = next(f for f in scene.fruit if f.name == "orange_0_0_1")
-    b = scene.base_start
-    planner = PickPlanner(robot, scene, "de-astar", 12600)
-    hanging = list(scene.fruit)
-    found = planner.stance(fruit, robot.configuration(b.x, b.y, b.yaw), hanging,
-                           np.random.default_rng(0))  # fmt: skip
+    robot, planner, hanging, found = _stance_from_start("shelf", 12600, "orange_0_0_1")
     assert isinstance(found, Stance), found
     arm = found.q_pregrasp[robot.arm_slice]
-    lo, hi = robot.limits.lower[robot.arm_slice], robot.limits.upper[robot.arm_slice]
-    wide = hi - lo > 2 * np.pi + 1e-6
-    assert np.all(np.abs(arm - robot.home_arm_q)[wide] <= np.pi)
+    assert np.all(np.abs(arm - robot.home_arm_q)[robot.turnable] <= np.pi)
     assert planner.pregrasp_path(found.q_pregrasp, hanging).solved
 
 
@@ -81,13 +85,7 @@ def test_a_pre_grasp_with_no_path_from_home_is_tried_on_its_other_arm_branches()
     search's stance has the arm's pan at -0.40 rad, a branch the arm planner finds no path
     from home to (4 x the budget); the same pre-grasp, the base where it is, has other arm
     branches, and one (pan -2.83) has a path: the stance is taken with it."""
-    robot, scene = load_robot(), generate("trellis", 11202)
-    fruit = next(f for f in scene.fruit if f.name == "tomato_0_7")
-    b = scene.base_start
-    planner = PickPlanner(robot, scene, "de-astar", 11202)
-    hanging = list(scene.fruit)
-    found = planner.stance(fruit, robot.configuration(b.x, b.y, b.yaw), hanging,
-                           np.random.default_rng(0))  # fmt: skip
+    robot, planner, hanging, found = _stance_from_start("trellis", 11202, "tomato_0_7")
     assert isinstance(found, Stance), found
     assert planner.pregrasp_path(found.q_pregrasp, hanging).solved
     tip = robot.tcp_pose(found.approach[-1]).translation
