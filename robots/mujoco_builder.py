@@ -42,16 +42,25 @@ effort limit alone, the UR3 of example-robot-data (which carries the UR10's effo
 chatters (+-effort every step, "tracking error" stops in 8 of 30 picks)."""
 
 
-SERVO_DAMPING_STEPS = 1.8
+SERVO_DAMPING_STEPS = 0.9
 """An arm servo's damping is at most this x its joint's inertia / the spec's physics step
-(else 0.1 x its stiffness). MuJoCo integrates an actuator's damping implicitly only while its
-force is inside the effort limit; clamped, the damping acts explicitly, which is stable only
-below 2 I / dt. Above it a jolt that saturates the servo (the cup striking a fruit) starts a
-cycle of +-effort every step that keeps itself saturated: orchard seed 13402, UR3, sway 0.04,
-its pan and wrist 2 chattered at +-2 rad/s for the rest of the episode, every motion stopped
-out of its tracking tube, the arm never got home and 12 fruit were not attempted (15/15
-picked with the cap). On the UR5 it lowers wrist 3 (84 -> 30 N m s/rad) and the pan (450 ->
-414); the UR3's and UR10's joints lighter than their efforts were sized for."""
+(else SERVO_DAMPING_PER_KP x its stiffness). MuJoCo integrates an actuator's damping
+implicitly only while its force is inside the effort limit; clamped, the damping acts
+explicitly, and a jolt that saturates the servos (the cup striking a fruit, a re-aimed
+approach) can start a cycle of +-effort every step that keeps itself saturated. Orchard seed
+13402, UR3, sway 0.04: its pan and wrist 2 chattered at +-2 rad/s for the rest of the episode,
+the arm never got home and 12 fruit were not attempted; a cap of 1.8 (each joint below
+2 I / dt, its own inertia at home) fixed that one. But joints that move together have less
+inertia than each alone: orchard seed 17404, sway 0.03, UR5 (order two-opt), the shoulder lift,
+elbow and wrist 1 chattered at +-150, +-150 and +-28 N m after a re-aim, 0.05 rad off a still
+command, and the tracking guard stopped the approach (15/16). dt x the top eigenvalue of
+M(q)^-1 Kv there was 7.8, and 3.1 at home. Kicked along that mode at 60 configurations the arm
+holds (tests/sim/test_servo_saturation.py), the gains of 1.8 and 0.1 kp never settled in 4
+(UR3), 41 (UR5) and 7 (UR10) of 180 kicks each; at 0.7x them in 7 (UR5) and 1 (UR10); at
+half of them (0.9 and 0.05 kp) in none. 17404 then picks 16/16, and
+orchard 10000:10010 (exact) 160/160 as before, 0 contacts, 983.3 s of episodes (was 989.2)."""
+SERVO_DAMPING_PER_KP = 0.05
+"""An arm servo's damping where SERVO_DAMPING_STEPS does not cap it: x its stiffness (s)."""
 
 
 def _joint_inertias(robot: Robot) -> np.ndarray:
@@ -71,7 +80,7 @@ def _servo_gains(robot: Robot, joint_index: int, inertia: float,
         kp = 40.0 * effort
         return kp, 0.15 * kp
     kp = min(30.0 * effort, inertia * SERVO_MAX_RAD_S**2)
-    return kp, min(0.1 * kp, SERVO_DAMPING_STEPS * inertia / step_s)
+    return kp, min(SERVO_DAMPING_PER_KP * kp, SERVO_DAMPING_STEPS * inertia / step_s)
 
 
 def _body_frames(model: pin.Model, geom_model: pin.GeometryModel) -> dict[int, int]:
