@@ -30,8 +30,9 @@ class FruitOutcome:
     touched: list[str] = field(default_factory=list)
     replans: int = 0
     tries: int = 1
-    """2 when the first try failed before the cup touched the fruit (no stance, the base or
-    the arm could not get there) and the fruit was tried again after all the others."""
+    """2 when the first try failed before the cup held the fruit (no stance, the base or the
+    arm could not get there, the approach ended off it) and the fruit was tried again after
+    all the others."""
     peak_stem_force_n: float = 0.0
     detach_force_n: float = 0.0
     cycle_time_s: float = 0.0

@@ -43,9 +43,13 @@ orchard seeds 10000-10005). It was the executor's SETTLE_S, 0.15 s: on orchard s
 with the UR3 (`--robot ur3`), apple_0_1_1's elbow swung back and forth after the release
 (0.063, 0.001, 0.063 rad off its command at 0.08, 0.28 and 0.40 s), the retreat began
 0.15 s in, 0.05 rad off, and stopped at once, out of its tracking tube; it settles in 0.78 s."""
-RETRY_STAGES = ("stance", "base", "pregrasp")
-"""A fruit that fails at one of these stages is still on its stem, untouched: it is tried once
-more at the end of the episode (from elsewhere, with neighbours perhaps picked)."""
+RETRY_STAGES = ("stance", "base", "pregrasp", "approach")
+"""A fruit that fails at one of these stages is still on its stem, the cup never held it: it is
+tried once more at the end of the episode (from elsewhere, with neighbours perhaps picked, a
+swaying fruit at another phase). An approach that ended off the fruit was not tried again
+before: orchard seed 10710, sway 0.04, apple_0_0_0 ("cup missed the fruit by 2.8 cm; no line
+to close in again within 2.0 s") and seed 17404, sway 0.03, two-opt, apple_1_1_1 (stopped by
+the tracking guard) were each the episode's one miss."""
 
 
 class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
@@ -394,7 +398,7 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
 
     def run(self) -> list[FruitOutcome]:
         """Every fruit is tried in turn; no failure ends the episode. A fruit that fails before
-        the cup touches it is tried once more after all the others (RETRY_STAGES). A fruit is
+        the cup holds it is tried once more after all the others (RETRY_STAGES). A fruit is
         recorded as `not_attempted` (never as unreachable) only when the arm cannot get home
         first."""
         remaining = [f for f in self.world.scene.fruit if f.ripe]

@@ -194,6 +194,30 @@ def test_a_retried_fruit_reports_the_contacts_of_both_tries(monkeypatch):
     assert out.touched == ["leaf_a", "leaf_b"]
 
 
+def test_a_fruit_the_approach_ended_off_is_tried_again_after_the_others(monkeypatch):
+    """An approach that ends with the cup off the fruit (a swaying fruit out of reach of a new
+    line, a motion the tracking guard stopped) leaves it on its stem: it is tried once more
+    after the others (orchard 10710 at sway 0.04 and 17404 at sway 0.03 each lost one fruit
+    so), and its row says both tries."""
+    from picksim.robots.robot import load_robot
+    from picksim.sim.episode.pick_episode import FruitOutcome, PickEpisode
+    from picksim.sim.world import build_world
+
+    scene = generators.generate("orchard", 0, rows=1, trees_per_row=2)
+    episode = PickEpisode(build_world(scene, load_robot()), "de-astar", 0, None, max_fruits=1,
+                          order="nearest")  # fmt: skip
+    calls = []
+    tries = iter([
+        FruitOutcome("f", reachable=True, attempted=True, stage="approach",
+                     reason="approach: cup missed the fruit by 2.8 cm"),
+        FruitOutcome("f", reachable=True, attempted=True, stage="approach",
+                     reason="approach: stopped, tracking: error 0.054 rad"),
+    ])  # fmt: skip
+    monkeypatch.setattr(episode, "_try", lambda fruit: calls.append(fruit.name) or next(tries))
+    (out,) = episode.run()
+    assert len(calls) == 2 and out.tries == 2 and "tracking" in out.reason
+
+
 def test_contacts_of_the_recovery_after_a_failed_pick_are_the_fruits(monkeypatch):
     """The recovery after a failed pick (the arm back home) is part of that fruit's try: a
     contact there belongs in its row (orchard 10717 at sway 0.04: the wrist touched a swaying
@@ -205,7 +229,8 @@ def test_contacts_of_the_recovery_after_a_failed_pick_are_the_fruits(monkeypatch
     scene = generators.generate("orchard", 0, rows=1, trees_per_row=2)
     episode = PickEpisode(build_world(scene, load_robot()), "de-astar", 0, None, max_fruits=1,
                           order="nearest")  # fmt: skip
-    failed = FruitOutcome("f", reachable=True, attempted=True, stage="approach", reason="missed",
+    # a stage not tried again (a retried one would be returned twice)
+    failed = FruitOutcome("f", reachable=True, attempted=True, stage="pull", reason="stem held",
                           contacts=1, touched=["leaf_a"])  # fmt: skip
 
     def recover(fruit):
