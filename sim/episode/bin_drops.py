@@ -45,9 +45,9 @@ class BinDrops:
         if none is reachable from where the pull left the arm (or there is no drop
         configuration over the bin at all), the arm backs out along the pull line to the
         pre-grasp distance (`back_off`: the way the cup came in), carries the fruit home and
-        tries again from there, planning on RETRY_EFFORT x the usual budget; and if that fails
-        too, the base carries the fruit to where a drop is (`_drop_elsewhere`). "" when it got
-        there."""
+        tries again from there, planning on RETRY_EFFORT x the usual budget (from where it backed
+        out to, if it found no way home); and if that fails too, the base carries the fruit to
+        where a drop is (`_drop_elsewhere`). "" when it got there."""
         reason, tried = "", []
         for stage, effort in (("drop", 1), ("drop from home", RETRY_EFFORT)):
             if stage != "drop":
@@ -57,8 +57,10 @@ class BinDrops:
                     return f"{reason}; then {backed}"
                 home = self.motion.move_arm(self.motion.home_here(), out, None,
                                             "home with the fruit", payload, effort)  # fmt: skip
-                if home:
-                    return f"{reason}; then {home}"
+                if home:  # (the fruit at home can be in the way: orchard 10725, sway 0.04)
+                    self._event(f"{fruit.name}: {home}; the drop is planned from here", "WARN")
+                    stage = "drop from the way back"
+                    tried.clear()  # from here, on RETRY_EFFORT, the first ones may do
             for _ in range(DROP_TRIES):
                 drop = self.planner.drop_configuration(
                     self.exec.q(), self.others(), fruit, self.rng, payload,

@@ -83,3 +83,33 @@ def test_whole_body_checker_with_a_payload_checks_the_fruit_in_the_cup(robot):
     up = (at[0], at[1], at[2] + 1.0)
     far = Fruit("probe", up, 0.005, up, 10.0)
     assert planner.whole_body_checker([far], None, payload).valid(q[None])[0]
+
+
+def test_a_drop_is_planned_from_the_way_back_when_home_with_the_fruit_is_in_the_way(monkeypatch):
+    """No path to the drop from where the pull ended, and home, with the fruit in the cup, in
+    collision (orchard 10725, sway 0.04, apple_0_2_1: the fruit was let go there, short of the
+    bin): the drop is planned again from where the arm backed out to, on the retry budget,
+    and the fruit lands in the bin."""
+    real = PickPlanner.arm_path
+    refused: list[str] = []
+    events: list[str] = []
+
+    def arm_path(self, q, goal, hanging, target, payload=None, effort=1):
+        home = np.max(np.abs(np.asarray(goal) - self.home)) < 1e-6
+        if payload is not None and not home and effort == 1 and "home" not in refused:
+            refused.append("drop")  # every drop from where the pull ended
+            return PlanResult.failed(Status.BUDGET_EXHAUSTED, "refused by the test", 6)
+        if payload is not None and home and "home" not in refused:
+            refused.append("home")
+            return PlanResult.failed(Status.BAD_INPUT, "goal is in collision", 6)
+        return real(self, q, goal, hanging, target, payload, effort)
+
+    monkeypatch.setattr(PickPlanner, "arm_path", arm_path)
+    monkeypatch.setattr(pick_episode.PickEpisode, "_event",
+                        lambda self, text, level="INFO": events.append(text))  # fmt: skip
+    m = run_pick("orchard", SEED, "de-astar", 2)
+    assert refused[-1] == "home" and set(refused[:-1]) == {"drop"}, refused
+    assert any("the drop is planned from here" in e for e in events), events
+    assert any(e.startswith("drop from the way back: arm path") for e in events), events
+    assert m["fruits_picked"] == m["fruits_reachable"] == 2, [f["reason"] for f in m["fruit"]]
+    assert m["robot_obstacle_contacts"] == 0
