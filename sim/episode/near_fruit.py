@@ -40,6 +40,11 @@ CHASE_WAIT_S = 2.0
 holds still and tries again every CHASE_POLL_S, for at most this long in all (a sway period is
 1.7-3.3 s: `sway.FREQUENCY_RANGE_HZ`)."""
 CHASE_POLL_S = 0.1
+RETREAT_WAIT_S = 1.0
+"""Where no way back keeps the fruit just taken clear (`_way_back`), the arm holds still and
+looks again every CHASE_POLL_S, for at most this long: the arm and the fruit in the cup are
+still settling from the stem's release. Orchard 10704, sway 0.04, apple_0_0_0: no way back at
+once (the fruit 3.3 cm from the tree), an escape line 0.1 s later."""
 ESCAPE_TILTS_DEG = (30.0, 60.0, 90.0)
 """Tilts from the pull line of the escape lines tried when the pull line is not clear."""
 ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
@@ -221,8 +226,18 @@ class NearFruitMotions:
         self._retreated = True
         back = (end - progress) * length_m
         way = self._way_back(fruit, line, progress, end, back, payload)
+        polls = 0
+        while way is None and polls < round(RETREAT_WAIT_S / CHASE_POLL_S):  # it all settles
+            hold = np.vstack([self.exec.target, self.exec.target])
+            self.motion.follow_line(hold, CHASE_POLL_S, out, settle_s=0.0)
+            polls += 1
+            way = self._way_back(fruit, line, progress, end, back, payload)
+        waited = polls * CHASE_POLL_S
         if way is None:
-            return "retreat: no way back keeps the fruit in the cup clear of the tree"
+            return (f"retreat: no way back keeps the fruit in the cup clear of the tree (held"
+                    f" still {waited:.1f} s)")  # fmt: skip
+        if waited:
+            self._event(f"{fruit.name}: a way back after holding still {waited:.1f} s")
         self._event(f"{fruit.name}: retreat {way.length_m * 100:.1f} cm {way.along}")
         res = self.motion.follow_line(
             way.path, line_duration(way.length_m, RETREAT_SPEED_MPS), out, start=way.start,

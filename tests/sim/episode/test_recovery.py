@@ -277,3 +277,43 @@ def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_li
     assert planner.way_back_clear(run[::-1], fruit, episode.others(), payload)
     gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
     assert np.all(gap - fruit.radius > 0.0)  # never touches the box
+
+
+def test_a_retreat_with_no_way_back_yet_holds_still_and_looks_again(robot, monkeypatch):
+    """Just after the stem's release the arm and the fruit in the cup are still settling: no
+    way back may keep the fruit clear at once, and one does a moment later (orchard 10704 at
+    sway 0.04: apple_0_0_0, an escape line 0.1 s later; the fruit used to be let go there).
+    The arm holds still and looks again (RETREAT_WAIT_S); with none at all, the retreat fails
+    after the wait and says so."""
+    from picksim.sim.episode import near_fruit
+    from picksim.sim.episode.near_fruit import CHASE_POLL_S, RETREAT_WAIT_S
+
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    q = episode.exec.q()
+    fruit = SCENE.fruit[0]
+    payload = episode.planner.held_payload(fruit)
+    tcp = _tcp(robot, q)
+    axis = episode.planner.held_centers(q[None], payload)[0] - tcp
+    axis /= np.linalg.norm(axis)
+    line, why = episode.planner.checked_line(q, tcp - axis * 0.09, axis, episode.others(), fruit)
+    assert line is not None, why
+    real = near_fruit.NearFruitMotions._way_back
+    calls, events = [], []
+    monkeypatch.setattr(episode, "_event", lambda text, level="INFO": events.append(text))
+
+    def none_at_first(*args):
+        calls.append(float(episode.data.time))
+        return None if len(calls) <= 2 else real(episode, *args)
+
+    monkeypatch.setattr(episode, "_way_back", none_at_first)
+    assert episode._retreat(fruit, line, 0.0, 0.09, payload, FruitOutcome("x"), True) == ""
+    assert len(calls) == 3 and calls[2] - calls[0] >= 2 * CHASE_POLL_S - 1e-9
+    assert any("a way back after holding still 0.2 s" in e for e in events), events
+    assert np.abs(episode.exec.q() - q).max() > 0.01  # it then backed out
+
+    monkeypatch.setattr(episode, "_way_back", lambda *args: None)
+    t0 = float(episode.data.time)
+    why = episode._retreat(fruit, line, 0.0, 0.09, payload, FruitOutcome("x"), True)
+    assert why.startswith("retreat: no way back") and f"{RETREAT_WAIT_S:.1f} s" in why
+    assert float(episode.data.time) - t0 >= RETREAT_WAIT_S - 1e-9
