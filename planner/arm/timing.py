@@ -8,8 +8,9 @@ at the path's corners makes the acceleration between them exceed the limits: the
 refined where it does, and what is left is removed by slowing the result uniformly by exactly
 as much as its sampled peaks exceed the limits. When a checker is given, the timed trajectory
 is sampled densely and re-checked; if the spline leaves free space, the path is timed instead
-as rest-to-rest trapezoids along the exact segments, which is slower but follows the checked
-path exactly. Before that, the spline is tried once more with knots 4x closer.
+as rest-to-rest trapezoids along the exact segments (through waypoints on a straight run
+without stopping), which is slower but follows the checked path exactly. Before that, the
+spline is tried once more with knots 4x closer.
 """
 
 from __future__ import annotations
@@ -42,6 +43,12 @@ REFINE_SPLIT = 8
 REFINE_PASSES = 2
 PEAK_SUBSAMPLES = 8
 """Samples per grid interval at which the velocity and acceleration are checked."""
+COLLINEAR_RAD = 1e-6
+"""A waypoint this close (max-norm) to the straight line between its kept neighbours is on
+it: the exact segments run through it without stopping, on the same path. The planners'
+paths keep runs of lattice steps in a line: orchard 10000:10050's seed 10044, a drop whose
+splines both left free space, had 75 waypoints of which 40 were on such runs; timed stopping
+at each it took 11.85 s, through the 35 left 7.55 s."""
 
 
 def trapezoid_s(distance: float, velocity: float, acceleration: float) -> float:
@@ -192,6 +199,23 @@ def _trapezoid_profile(dist: float, v: float, a: float, t: np.ndarray) -> tuple:
     return s, sd, total
 
 
+def _without_collinear(waypoints: np.ndarray) -> np.ndarray:
+    """`waypoints` less those within COLLINEAR_RAD of the straight line between the last one
+    kept and the next (the same path, fewer stops)."""
+    kept = [0]
+    for k in range(1, len(waypoints) - 1):
+        a, b, p = waypoints[kept[-1]], waypoints[k + 1], waypoints[k]
+        ab = b - a
+        t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0))
+        run = waypoints[kept[-1] + 1 : k + 1]  # every point dropped since the last kept one
+        ts = np.clip((run - a) @ ab / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0)
+        if 0.0 < t < 1.0 and np.max(np.abs(a + ts[:, None] * ab - run)) <= COLLINEAR_RAD:
+            continue
+        kept.append(k)
+    kept.append(len(waypoints) - 1)
+    return waypoints[kept]
+
+
 def _segments(waypoints: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
     times, pos, vel = [0.0], [waypoints[0]], [np.zeros(waypoints.shape[1])]
     t0 = 0.0
@@ -234,7 +258,7 @@ def time_parametrize(
             continue
         if checker is None or _trajectory_valid(traj, checker, resolution):
             return traj
-    return _segments(wp, vmax, amax, dt)
+    return _segments(_without_collinear(wp), vmax, amax, dt)
 
 
 def _trajectory_valid(traj: Trajectory, checker: ValidityChecker, resolution: float) -> bool:

@@ -115,6 +115,29 @@ def test_where_the_spline_leaves_free_space_denser_knots_then_exact_segments(gap
     _check_limits(traj)
 
 
+def test_exact_segments_run_through_waypoints_on_a_straight_run_without_stopping():
+    """The planners' paths keep runs of waypoints in a straight line (lattice steps); the
+    exact-segments timing runs through them as one segment: the same path, no stop at each
+    (orchard 10044: a drop of 75 waypoints, 40 of them on such runs, 11.85 -> 7.55 s). A
+    waypoint off the line, or one where the path turns back along it, is still stopped at."""
+    corner = np.array([[0.0, 0.0, 0.0], [0.95, 0.0, 0.0], [0.95, 1.0, 0.0]])
+    runs = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.6, 0.0, 0.0], [0.95, 0.0, 0.0],
+                     [0.95, 0.25, 0.0], [0.95, 0.5, 0.0], [0.95, 1.0, 0.0]])  # fmt: skip
+    checker = _SlabChecker(2e-4)  # the splines cut the corner: exact segments
+    one, many = (time_parametrize(w, V, A, checker=checker) for w in (corner, runs))
+    assert one.method == many.method == "segments"
+    assert many.duration == pytest.approx(one.duration, abs=0.02)
+    assert checker.valid(many.positions).all()
+    _check_limits(many)
+    # out along the line, back along it, on again
+    back = np.array([[0.0, 0.0, 0.0], [0.6, 0.0, 0.0], [0.3, 0.0, 0.0], [0.95, 0.0, 0.0],
+                     [0.95, 1.0, 0.0]])  # fmt: skip
+    turned = time_parametrize(back, V, A, checker=checker)
+    assert turned.duration > one.duration + 0.5
+    reached = turned.positions[:, 0]
+    assert reached.max() == pytest.approx(0.95) and np.any(np.isclose(reached, 0.6))
+
+
 def test_single_waypoint_holds():
     traj = time_parametrize(np.array([[0.1, 0.2, 0.3]]), V, A)
     assert traj.duration == 0.0
