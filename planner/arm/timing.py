@@ -204,12 +204,10 @@ def _without_collinear(waypoints: np.ndarray) -> np.ndarray:
     kept and the next (the same path, fewer stops)."""
     kept = [0]
     for k in range(1, len(waypoints) - 1):
-        a, b, p = waypoints[kept[-1]], waypoints[k + 1], waypoints[k]
-        ab = b - a
-        t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0))
-        run = waypoints[kept[-1] + 1 : k + 1]  # every point dropped since the last kept one
+        a, ab = waypoints[kept[-1]], waypoints[k + 1] - waypoints[kept[-1]]
+        run = waypoints[kept[-1] + 1 : k + 1]  # every point dropped since the last kept one, k's
         ts = np.clip((run - a) @ ab / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0)
-        if 0.0 < t < 1.0 and np.max(np.abs(a + ts[:, None] * ab - run)) <= COLLINEAR_RAD:
+        if 0.0 < ts[-1] < 1.0 and np.max(np.abs(a + ts[:, None] * ab - run)) <= COLLINEAR_RAD:
             continue
         kept.append(k)
     kept.append(len(waypoints) - 1)

@@ -14,15 +14,21 @@ from picksim.robots.ur_source import UR_MODELS
 from picksim.sim.world import TIMESTEP_S
 
 
-@pytest.mark.parametrize("name", UR_MODELS)
-def test_a_saturating_jolt_dies_down_on_every_arm_joint(name):
+def _compiled(name: str):
+    """The built-in arm `name`, compiled as the episode compiles it (the world's step and
+    integrator): (robot, model, data)."""
     robot = load_robot(name)
     spec = mujoco.MjSpec()
     spec.option.timestep = TIMESTEP_S
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     add_robot_to_spec(spec, robot)
     model = spec.compile()
-    data = mujoco.MjData(model)
+    return robot, model, mujoco.MjData(model)
+
+
+@pytest.mark.parametrize("name", UR_MODELS)
+def test_a_saturating_jolt_dies_down_on_every_arm_joint(name):
+    robot, model, data = _compiled(name)
     q0 = robot.configuration(0.0, 0.0, 0.0)
     effort = model.actuator_forcerange[:, 1]
     for joint in range(3, robot.nq):
@@ -58,13 +64,7 @@ def test_a_jolt_of_the_coupled_joints_dies_down_across_the_workspace(name):
     M(q)^-1 Kv, MuJoCo's own mass matrix) kicked at 1, 3 and 6 rad/s; every kick dies down
     within a second. At the gains of SERVO_DAMPING_STEPS = 1.8 and 0.1 kp, 4 UR3, 41 UR5 and
     7 UR10 kicks (of 180 each) never did."""
-    robot = load_robot(name)
-    spec = mujoco.MjSpec()
-    spec.option.timestep = TIMESTEP_S
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    add_robot_to_spec(spec, robot)
-    model = spec.compile()
-    data = mujoco.MjData(model)
+    robot, model, data = _compiled(name)
     kv = -model.actuator_biasprm[:, 2]
     rng = np.random.default_rng(1)
     lo = np.maximum(robot.limits.lower[3:], -np.pi)

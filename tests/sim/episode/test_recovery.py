@@ -43,6 +43,25 @@ def _tcp(robot, q):
     return robot.tcp_pose(q).translation
 
 
+PULL_BACK_M = 0.09
+
+
+def _reached_with_a_pull_line(robot):
+    """An episode on SCENE with the arm at REACH_ARM_Q, its first fruit, q, the cup's axis
+    toward where that fruit would be held, and the checked line PULL_BACK_M back along it."""
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
+    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
+    q = episode.exec.q()
+    fruit = SCENE.fruit[0]
+    tcp = _tcp(robot, q)
+    on_axis = episode.planner.held_centers(q[None], episode.planner.held_payload(fruit))[0]
+    axis = (on_axis - tcp) / np.linalg.norm(on_axis - tcp)
+    line, why = episode.planner.checked_line(q, tcp - axis * PULL_BACK_M, axis,
+                                             episode.others(), fruit)  # fmt: skip
+    assert line is not None, why
+    return episode, fruit, q, axis, line
+
+
 def _reach_goal(episode) -> np.ndarray:
     """REACH_ARM_Q, checked free in the episode's own planning model."""
     q = episode.exec.q()
@@ -248,17 +267,11 @@ def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_li
     the cup, can pass a leaf (orchard seed 10202 at sway 0.02: apple_1_1_1 touched
     leaf_1_1_occ1 in the retreat). The retreat is checked with the fruit where the cup holds
     it: a line that drags it into something is not run; the line that is run keeps it clear."""
-    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
-    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
-    q = episode.exec.q()
-    fruit = SCENE.fruit[0]
+    episode, fruit, q, axis, line = _reached_with_a_pull_line(robot)
+    back = PULL_BACK_M
     nominal = episode.planner.held_payload(fruit)
     tcp = _tcp(robot, q)
     on_axis = episode.planner.held_centers(q[None], nominal)[0]
-    axis = (on_axis - tcp) / np.linalg.norm(on_axis - tcp)
-    back = 0.09
-    line, why = episode.planner.checked_line(q, tcp - axis * back, axis, episode.others(), fruit)
-    assert line is not None, why
     payload = Payload((0.015, 0.0, nominal.center[2]), nominal.radius)  # taken 15 mm off-centre
     way = episode._way_back(fruit, line, 0.0, 1.0, back, payload)
     assert way is not None and way.path is line  # nothing near: the pull line itself
@@ -288,16 +301,8 @@ def test_a_retreat_with_no_way_back_yet_holds_still_and_looks_again(robot, monke
     from picksim.sim.episode import near_fruit
     from picksim.sim.episode.near_fruit import CHASE_POLL_S, RETREAT_WAIT_S
 
-    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None)
-    assert episode.motion.move_arm(REACH_ARM_Q, FruitOutcome("x"), None, "reach") == ""
-    q = episode.exec.q()
-    fruit = SCENE.fruit[0]
+    episode, fruit, q, _, line = _reached_with_a_pull_line(robot)
     payload = episode.planner.held_payload(fruit)
-    tcp = _tcp(robot, q)
-    axis = episode.planner.held_centers(q[None], payload)[0] - tcp
-    axis /= np.linalg.norm(axis)
-    line, why = episode.planner.checked_line(q, tcp - axis * 0.09, axis, episode.others(), fruit)
-    assert line is not None, why
     real = near_fruit.NearFruitMotions._way_back
     calls, events = [], []
     monkeypatch.setattr(episode, "_event", lambda text, level="INFO": events.append(text))
@@ -307,13 +312,13 @@ def test_a_retreat_with_no_way_back_yet_holds_still_and_looks_again(robot, monke
         return None if len(calls) <= 2 else real(episode, *args)
 
     monkeypatch.setattr(episode, "_way_back", none_at_first)
-    assert episode._retreat(fruit, line, 0.0, 0.09, payload, FruitOutcome("x"), True) == ""
+    assert episode._retreat(fruit, line, 0.0, PULL_BACK_M, payload, FruitOutcome("x"), True) == ""
     assert len(calls) == 3 and calls[2] - calls[0] >= 2 * CHASE_POLL_S - 1e-9
     assert any("a way back after holding still 0.2 s" in e for e in events), events
     assert np.abs(episode.exec.q() - q).max() > 0.01  # it then backed out
 
     monkeypatch.setattr(episode, "_way_back", lambda *args: None)
     t0 = float(episode.data.time)
-    why = episode._retreat(fruit, line, 0.0, 0.09, payload, FruitOutcome("x"), True)
+    why = episode._retreat(fruit, line, 0.0, PULL_BACK_M, payload, FruitOutcome("x"), True)
     assert why.startswith("retreat: no way back") and f"{RETREAT_WAIT_S:.1f} s" in why
     assert float(episode.data.time) - t0 >= RETREAT_WAIT_S - 1e-9
