@@ -121,6 +121,14 @@ def path_samples(path: np.ndarray, start: float, end: float, n: int) -> np.ndarr
     return _Arc(path).at_many(np.linspace(start, end, n))
 
 
+def motion_samples(path: np.ndarray, start: float, end: float, duration_s: float,
+                   later_s: np.ndarray) -> np.ndarray:  # fmt: skip
+    """(len(later_s), nq) configurations that `follow_path` commands `later_s` seconds into a
+    motion along `path` from fraction `start` to `end` in `duration_s`."""
+    x = np.asarray(later_s, dtype=float) / max(duration_s, 1e-9)
+    return _Arc(path).at_many(start + (end - start) * _smoothsteps(x))
+
+
 def follow_path(
     ex: Executor,
     path: np.ndarray,

@@ -5,6 +5,7 @@ motions); split out of pick_episode.py by job, unchanged."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import NamedTuple
 
 import numpy as np
@@ -19,11 +20,13 @@ from picksim.sim.episode.approach import (
     APPROACH_SLOW_M,
     APPROACH_SPEED_MPS,
     CONTACT_TOLERANCE_M,
+    CONTROL_PERIOD_S,
     RETREAT_SPEED_MPS,
     TRACK_TOLERANCE_M,
     contact_miss,
     contact_point,
     line_duration,
+    motion_samples,
     path_samples,
 )
 from picksim.sim.episode.fruit_outcome import FruitOutcome
@@ -45,6 +48,14 @@ RETREAT_WAIT_S = 1.0
 looks again every CHASE_POLL_S, for at most this long: the arm and the fruit in the cup are
 still settling from the stem's release. Orchard 10704, sway 0.04, apple_0_0_0: no way back at
 once (the fruit 3.3 cm from the tree), an escape line 0.1 s later."""
+RETREAT_SPEEDS_MPS = (RETREAT_SPEED_MPS, APPROACH_FAST_SPEED_MPS)
+"""Speeds a way back is tried at: the faster one leaves a swaying neighbour's reach sooner."""
+SWAY_PASS_MARGIN_M = 0.005
+SWAY_DRIFT_MPS = 0.01
+"""How far the held fruit must keep from where a swaying fruit is predicted to be
+(`SwayDriver.ahead`): SWAY_PASS_MARGIN_M, plus this much per second ahead. A fruit that follows
+its anchor was within 4 mm of the prediction 0.35 s on, and within 6-13 mm over 1 s (orchard
+10717 at sway 0.04, 10 s of every fruit); one that knocks into a neighbour is not."""
 ESCAPE_TILTS_DEG = (30.0, 60.0, 90.0)
 """Tilts from the pull line of the escape lines tried when the pull line is not clear."""
 ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
@@ -53,13 +64,17 @@ held fruit clear (`way_back_clear`) is enough for the drop's motion to start the
 
 
 class WayBack(NamedTuple):
-    """A retreat: fractions `start` to `end` of joint path `path`, `length_m` of TCP travel."""
+    """A retreat: fractions `start` to `end` of joint path `path`, `length_m` of TCP travel,
+    at a mean TCP speed of `speed_mps`."""
 
     path: np.ndarray
     start: float
     end: float
     along: str
     length_m: float
+    speed_mps: float = RETREAT_SPEED_MPS
+    sway_gap_m: float = float("inf")
+    """`_sway_gap`: the least predicted gap to a swaying fruit (negative: short of clear)."""
 
 
 class NearFruitMotions:
@@ -217,7 +232,9 @@ class NearFruitMotions:
     ) -> str:
         """When the fruit in the cup is too close to the tree for the drop motion to start
         (it came off its stem next to branches and leaves), or `always`, go on backing out
-        along the checked pull line to the pre-grasp distance."""
+        along the checked pull line to the pre-grasp distance. With no way back yet, or none
+        that the swaying fruit are predicted to let through while holding still is, the arm
+        holds still and looks again (RETREAT_WAIT_S)."""
         q = self.exec.q()
         checker = self.planner.arm_checker(q, self.others(), None, payload=payload)
         end = min(1.0, (STANDOFF_M + CONTACT_DEPTH_M) / max(length_m, 1e-9))
@@ -227,7 +244,9 @@ class NearFruitMotions:
         back = (end - progress) * length_m
         way = self._way_back(fruit, line, progress, end, back, payload)
         polls = 0
-        while way is None and polls < round(RETREAT_WAIT_S / CHASE_POLL_S):  # it all settles
+        while polls < round(RETREAT_WAIT_S / CHASE_POLL_S) and (
+            way is None or (way.sway_gap_m < 0.0 and self._still_clear_of_the_sway(payload))
+        ):  # it all settles; a swaying fruit in the way swings off
             hold = np.vstack([self.exec.target, self.exec.target])
             self.motion.follow_line(hold, CHASE_POLL_S, out, settle_s=0.0)
             polls += 1
@@ -238,9 +257,14 @@ class NearFruitMotions:
                     f" still {waited:.1f} s)")  # fmt: skip
         if waited:
             self._event(f"{fruit.name}: a way back after holding still {waited:.1f} s")
-        self._event(f"{fruit.name}: retreat {way.length_m * 100:.1f} cm {way.along}")
+        if way.sway_gap_m < 0.0:
+            self._event(f"{fruit.name}: no way back is predicted to keep the held fruit clear"
+                        f" of the swaying fruit (short by {-way.sway_gap_m * 100:.1f} cm);"
+                        " taking the one that comes closest", "WARN")  # fmt: skip
+        self._event(f"{fruit.name}: retreat {way.length_m * 100:.1f} cm {way.along}"
+                    f" at {way.speed_mps:.2f} m/s")  # fmt: skip
         res = self.motion.follow_line(
-            way.path, line_duration(way.length_m, RETREAT_SPEED_MPS), out, start=way.start,
+            way.path, line_duration(way.length_m, way.speed_mps), out, start=way.start,
             end=way.end,
         )  # fmt: skip
         if res.stopped_by:
@@ -258,23 +282,50 @@ class NearFruitMotions:
         back_m: float,
         payload: Payload,
     ) -> WayBack | None:
-        """The path the cup backs out along with the fruit in it: the rest of the checked
-        pull line where it keeps the held fruit clear (`way_back_clear`, the fruit where the
-        suction weld holds it: a swaying fruit is taken off its nominal place, and the line the
-        stance search checked can then pass a leaf, orchard seed 10202 at sway 0.02:
-        apple_1_1_1 touched leaf_1_1_occ1), else a checked straight line (as long, else
-        shorter: ESCAPE_LENGTHS), tilted from the pull line towards where the held fruit's
-        clearance grows, or straight up; None where no line keeps it clear."""
+        """The way the cup backs out with the fruit in it (`_ways_back`, in that order, each
+        at RETREAT_SPEEDS_MPS): the first that the swaying fruit are predicted to let through
+        (`_sway_gap`), else the one predicted to come closest; None where none keeps the held
+        fruit clear of the tree."""
+        best = None
+        for way in self._ways_back(fruit, line, progress, end, back_m, payload):
+            for speed in RETREAT_SPEEDS_MPS:
+                timed = way._replace(speed_mps=speed)
+                timed = timed._replace(sway_gap_m=self._sway_gap(timed, payload))
+                if timed.sway_gap_m >= 0.0:
+                    return timed
+                if best is None or timed.sway_gap_m > best.sway_gap_m:
+                    best = timed
+        return best
+
+    def _ways_back(
+        self,
+        fruit: Fruit,
+        line: np.ndarray,
+        progress: float,
+        end: float,
+        back_m: float,
+        payload: Payload,
+    ) -> Iterator[WayBack]:
+        """The paths the cup may back out along with the fruit in it, in order: the rest of
+        the checked pull line where it keeps the held fruit clear (`way_back_clear`, the fruit
+        where the suction weld holds it: a swaying fruit is taken off its nominal place, and
+        the line the stance search checked can then pass a leaf, orchard seed 10202 at sway
+        0.02: apple_1_1_1 touched leaf_1_1_occ1); then, for each direction of
+        `_escape_directions`, a checked straight line (as long, else shorter: ESCAPE_LENGTHS),
+        tilted from the pull line towards where the held fruit's clearance grows, or straight
+        up, that keeps it clear. Lazily: an escape line is solved only when asked for."""
         hanging = self.others()
         rest = path_samples(line, progress, end, RETREAT_SAMPLES)
-        if self.planner.way_back_clear(rest[::-1], fruit, hanging, payload):
-            return WayBack(line, progress, end, "along the pull line", back_m)
+        pull_clear = self.planner.way_back_clear(rest[::-1], fruit, hanging, payload)
+        if pull_clear:
+            yield WayBack(line, progress, end, "along the pull line", back_m)
         q = self.exec.q()
         tcp = self.data.site_xpos[self.world.tcp_site].copy()
         ends = self.motion.tcp_points(line[[0, -1]])
         axis = (ends[0] - ends[1]) / max(float(np.linalg.norm(ends[0] - ends[1])), 1e-9)
-        directions = self._escape_directions(fruit, axis, q, payload, hanging)
-        for k, direction in enumerate(directions):
+        why = ("a swaying fruit would meet it there" if pull_clear
+               else "the pull line would bring the held fruit too close to the tree")  # fmt: skip
+        for k, direction in enumerate(self._escape_directions(fruit, axis, q, payload, hanging)):
             for part in ESCAPE_LENGTHS:  # the whole way back, else as far as clears the fruit
                 end_tcp = tcp + direction * back_m * part
                 alt, _ = self.planner.checked_line(q, end_tcp, axis, hanging, fruit)
@@ -282,10 +333,49 @@ class NearFruitMotions:
                     alt[::-1], fruit, hanging, payload
                 ):
                     continue
-                self._event(f"{fruit.name}: the pull line would bring the held fruit too close"
-                            f" to the tree; escape line {k + 1} at {part:.2f}")  # fmt: skip
-                return WayBack(alt, 0.0, 1.0, "along an escape line", back_m * part)
-        return None
+                along = f"along escape line {k + 1} at {part:.2f} ({why})"
+                yield WayBack(alt, 0.0, 1.0, along, back_m * part)
+                break
+
+    def _sway_gap(self, way: WayBack, payload: Payload) -> float:
+        """The least predicted gap, less SWAY_PASS_MARGIN_M and SWAY_DRIFT_MPS x the time
+        ahead, between the held fruit backed out along `way` and every fruit swaying on its
+        stem (`SwayDriver.ahead`, each control period of the motion as `follow_path` times
+        it); inf with nothing swaying. The planning world keeps the held fruit no closer to a
+        neighbour's sway envelope than it hung, and a fruit that hangs inside that envelope
+        can be met in it: orchard 10717 at sway 0.04, apple_1_1_0 was touched by
+        apple_1_1_1, 0.3 s into a retreat that began as that neighbour turned towards it."""
+        if not self.sway.active:
+            return float("inf")
+        duration = line_duration(way.length_m, way.speed_mps)
+        later = np.append(np.arange(0.0, duration, CONTROL_PERIOD_S), duration)
+        qs = motion_samples(way.path, way.start, way.end, duration, later)
+        return self._sway_gap_at(self.planner.held_centers(qs, payload), later, payload.radius)
+
+    def _still_clear_of_the_sway(self, payload: Payload) -> bool:
+        """Whether holding the fruit still where the cup has it is predicted to stay clear of
+        the swaying fruit over the next two polls (`_sway_gap`)."""
+        if not self.sway.active:
+            return True
+        center = self.planner.held_centers(self.exec.q()[None], payload)
+        later = np.arange(0.0, 2 * CHASE_POLL_S + 1e-9, CONTROL_PERIOD_S)
+        points = np.repeat(center, len(later), axis=0)
+        return self._sway_gap_at(points, later, payload.radius) >= 0.0
+
+    def _sway_gap_at(self, points: np.ndarray, later: np.ndarray, radius: float) -> float:
+        """`_sway_gap` of a sphere of `radius` at points[i] `later[i]` seconds from now."""
+        now = float(self.data.time)
+        gap = float("inf")
+        for k, other in enumerate(self.world.scene.fruit):
+            if other.name == self.held or other.name in self.in_bin:
+                continue
+            if not self.data.eq_active[self.sway.eq_ids[k]]:
+                continue  # off its stem: still, an obstacle of the planning world
+            pos = self.data.xpos[self.world.model.body(f"fruit/{other.name}").id]
+            centres = self.sway.ahead(k, now, pos, later)
+            apart = np.linalg.norm(points - centres, axis=1) - radius - other.radius
+            gap = min(gap, float(np.min(apart - SWAY_PASS_MARGIN_M - SWAY_DRIFT_MPS * later)))
+        return gap
 
     def _escape_directions(
         self, fruit: Fruit, axis: np.ndarray, q: np.ndarray, payload: Payload, hanging: list

@@ -45,6 +45,14 @@ class SwayDriver:
         swing = np.sin(self.omega[k] * t + self.phase[k])
         return np.asarray(pos, dtype=float) - swing * along, along
 
+    def ahead(self, k: int, t: float, pos: np.ndarray, later_s: np.ndarray) -> np.ndarray:
+        """(len(later_s), 3) where fruit k, at `pos` at time t, will be `later_s` seconds on if
+        it follows its anchor (what a tracker that fitted the sway would predict; a fruit that
+        knocks into a neighbour or a leaf leaves the sinusoid)."""
+        mid, along = self.envelope(k, t, pos)
+        swing = np.sin(self.omega[k] * (t + np.asarray(later_s, dtype=float)) + self.phase[k])
+        return mid + swing[:, None] * along
+
     def update(self, data: mujoco.MjData) -> None:
         if self.active:
             self.model.eq_data[self.eq_ids, 0:3] = self.anchor0 + self.offset(data.time)

@@ -322,3 +322,84 @@ def test_a_retreat_with_no_way_back_yet_holds_still_and_looks_again(robot, monke
     why = episode._retreat(fruit, line, 0.0, PULL_BACK_M, payload, FruitOutcome("x"), True)
     assert why.startswith("retreat: no way back") and f"{RETREAT_WAIT_S:.1f} s" in why
     assert float(episode.data.time) - t0 >= RETREAT_WAIT_S - 1e-9
+
+
+class _ScriptedSway:
+    """A sway driver whose one moving fruit (index k) follows `track(seconds since t0)`; every
+    other fruit hangs still. The prediction (`ahead`) is the track itself: what a retreat
+    must keep the held fruit clear of."""
+
+    def __init__(self, episode, k: int, t0: float, track) -> None:
+        self.active, self.eq_ids = True, episode.sway.eq_ids
+        self.k, self.t0, self.track = k, t0, track
+
+    def envelope(self, k, t, pos):
+        return np.asarray(pos, dtype=float), np.zeros(3)
+
+    def ahead(self, k, t, pos, later_s):
+        if k != self.k:
+            return np.repeat(np.asarray(pos, dtype=float)[None], len(later_s), axis=0)
+        return np.array([self.track(t + s - self.t0) for s in np.asarray(later_s)])
+
+
+def _retreat_past(robot, monkeypatch, track_at, pull_line_only=False):
+    """Run a retreat along the PULL_BACK_M pull line with SCENE.fruit[1] following
+    `track_at(mid, end, side)` (mid, end: where the held fruit is halfway and at the end of
+    the pull line; side: a unit vector across it); return the least distance between the held
+    fruit, where MuJoCo's joints put it each step, and that track, less both radii, and the
+    episode's events."""
+    episode, fruit, q, _, line = _reached_with_a_pull_line(robot)
+    payload = episode.planner.held_payload(fruit)
+    start, mid, end = episode.planner.held_centers(path_samples(line, 0.0, 1.0, 3), payload)
+    back = (end - start) / np.linalg.norm(end - start)
+    side = np.cross(back, (0.0, 0.0, 1.0))
+    side /= np.linalg.norm(side)
+    track = track_at(mid, end, side)
+    neighbour = SCENE.fruit[1]
+    t0 = float(episode.data.time)
+    episode.sway = _ScriptedSway(episode, 1, t0, track)
+    events, steps = [], []
+    monkeypatch.setattr(episode, "_event", lambda text, level="INFO": events.append(text))
+    if pull_line_only:
+        from picksim.sim.episode.near_fruit import WayBack
+
+        only = WayBack(line, 0.0, 1.0, "along the pull line", PULL_BACK_M)
+        monkeypatch.setattr(episode, "_ways_back", lambda *args: iter([only]))
+    episode.exec.hooks.append(lambda data: steps.append((float(data.time), episode.exec.q())))
+    assert episode._retreat(fruit, line, 0.0, PULL_BACK_M, payload, FruitOutcome("x"), True) == ""
+    times = np.array([t for t, _ in steps])
+    held = episode.planner.held_centers(np.array([q for _, q in steps]), payload)
+    apart = [np.linalg.norm(h - track(t - t0)) for t, h in zip(times, held, strict=True)]
+    return min(apart) - payload.radius - neighbour.radius, events
+
+
+def test_a_retreat_leaves_before_a_swaying_neighbour_crosses_its_way(robot, monkeypatch):
+    """The held fruit may start its way back inside a swaying neighbour's envelope (the
+    planning world only keeps it no closer to the envelope than it hung), and the neighbour
+    can swing into it there: orchard 10717 at sway 0.04, apple_1_1_1 met apple_1_1_0 0.3 s
+    into its retreat. The way back is timed against where the swaying fruit are predicted to
+    be: here a neighbour crosses the pull line's middle 0.45 s on, when the retreat at
+    RETREAT_SPEED_MPS would be there; the way taken (the same line, faster) keeps the fruit
+    clear of it in MuJoCo."""
+
+    def crossing(mid, end, side):
+        return lambda tau: mid + side * (0.07 + 0.3 * abs(tau - 0.45))
+
+    gap, events = _retreat_past(robot, monkeypatch, crossing)
+    assert gap > 0.0, events
+    assert any("along the pull line at 0.25 m/s" in e for e in events), events
+
+
+def test_a_retreat_holds_still_while_a_swaying_neighbour_is_parked_in_its_way(robot, monkeypatch):
+    """A neighbour that sits across the end of the only way back for 0.5 s, then swings off:
+    backing out at once (at either speed) would meet it; holding the fruit still where it is
+    keeps clear, so the arm holds still, then backs out once the way is predicted clear."""
+
+    def parked(mid, end, side):
+        back = (end - mid) / np.linalg.norm(end - mid)
+        there = end + back * 0.01 + side * 0.055
+        return lambda tau: there if tau < 0.5 else there + side
+
+    gap, events = _retreat_past(robot, monkeypatch, parked, pull_line_only=True)
+    assert gap > 0.0, events
+    assert any("a way back after holding still" in e for e in events), events
