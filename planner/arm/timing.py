@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import toppra as ta
 
 from picksim.planner.arm import topp_ra
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD, ValidityChecker
@@ -161,6 +160,8 @@ def _refined(grid: np.ndarray, over: np.ndarray) -> np.ndarray:
 
 
 def _toppra(knots: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
+    import toppra as ta  # here, not at the top: it imports matplotlib.pyplot (1.2 s of the CLI)
+
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
     path = ta.SplineInterpolator(s / s[-1], knots)
     grid = np.linspace(0.0, 1.0, min(1000, max(100, GRID_PER_KNOT * len(knots))))
