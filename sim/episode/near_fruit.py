@@ -59,8 +59,9 @@ its anchor was within 4 mm of the prediction 0.35 s on, and within 6-13 mm over 
 ESCAPE_TILTS_DEG = (30.0, 60.0, 90.0)
 """Tilts from the pull line of the escape lines tried when the pull line is not clear."""
 ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
-"""Lengths of an escape line tried, as parts of the way back: a shorter one that ends with the
-held fruit clear (`way_back_clear`) is enough for the drop's motion to start there."""
+"""Lengths of the pull line and of an escape line tried, as parts of the way back: a shorter
+one that ends with the held fruit clear (`way_back_clear`) is enough for the drop's motion to
+start there."""
 
 
 class WayBack(NamedTuple):
@@ -310,15 +311,23 @@ class NearFruitMotions:
         the checked pull line where it keeps the held fruit clear (`way_back_clear`, the fruit
         where the suction weld holds it: a swaying fruit is taken off its nominal place, and
         the line the stance search checked can then pass a leaf, orchard seed 10202 at sway
-        0.02: apple_1_1_1 touched leaf_1_1_occ1); then, for each direction of
+        0.02: apple_1_1_1 touched leaf_1_1_occ1), else as much of it as ends with the fruit
+        clear (ESCAPE_LENGTHS: orchard 20017 at sway 0.04, apple_0_0_1 kept 9 mm or more from
+        everything along the whole line, 19 mm at 0.6 of it, and was let go for the 9 mm at
+        its end); then, for each direction of
         `_escape_directions`, a checked straight line (as long, else shorter: ESCAPE_LENGTHS),
         tilted from the pull line towards where the held fruit's clearance grows, or straight
         up, that keeps it clear. Lazily: an escape line is solved only when asked for."""
         hanging = self.others()
-        rest = path_samples(line, progress, end, RETREAT_SAMPLES)
-        pull_clear = self.planner.way_back_clear(rest[::-1], fruit, hanging, payload)
-        if pull_clear:
-            yield WayBack(line, progress, end, "along the pull line", back_m)
+        pull_clear = False
+        for part in ESCAPE_LENGTHS:  # the whole way back, else as far as clears the fruit
+            stop = progress + (end - progress) * part
+            rest = path_samples(line, progress, stop, RETREAT_SAMPLES)
+            if self.planner.way_back_clear(rest[::-1], fruit, hanging, payload):
+                pull_clear = True
+                along = "the pull line" if part == 1.0 else f"{part:.2f} of the pull line"
+                yield WayBack(line, progress, stop, f"along {along}", back_m * part)
+                break
         q = self.exec.q()
         tcp = self.data.site_xpos[self.world.tcp_site].copy()
         ends = self.motion.tcp_points(line[[0, -1]])

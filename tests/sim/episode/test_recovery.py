@@ -15,6 +15,7 @@ import pytest
 
 from picksim.planner.collision.environment import environment_from_primitives, points_clearance
 from picksim.planner.pick.pick_planner import Payload, PickPlanner
+from picksim.planner.pick.stance_search import RETREAT_END_CLEARANCE_M
 from picksim.robots.arm_description import UR_REACH_Q
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
@@ -290,6 +291,32 @@ def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_li
     assert planner.way_back_clear(run[::-1], fruit, episode.others(), payload)
     gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
     assert np.all(gap - fruit.radius > 0.0)  # never touches the box
+
+
+def test_a_pull_line_whose_end_is_not_clear_is_run_as_far_as_clears_the_fruit(robot):
+    """A pull line that keeps the held fruit clear all the way but ends too close to a
+    leaf (under RETREAT_END_CLEARANCE_M) is run part of the way, to where the fruit is clear:
+    orchard 20017 at sway 0.04, apple_0_0_1 kept 9 mm or more along its whole line, 19 mm at
+    0.6 of it, and was let go for the 9 mm at its end. The way taken is the pull line, and it
+    ends clear of the leaf."""
+    episode, fruit, q, axis, line = _reached_with_a_pull_line(robot)
+    payload = episode.planner.held_payload(fruit)
+    start, end = episode.planner.held_centers(line[[0, -1]], payload)
+    back = (end - start) / np.linalg.norm(end - start)
+    side = np.cross(back, (0.0, 0.0, 1.0))
+    side /= np.linalg.norm(side)
+    half = 0.02  # a leaf 5 mm beside where the held fruit's way back ends
+    box = _box_at(end + side * (fruit.radius + half + 0.005), half, "leaf")
+    ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, box))
+    episode.planner = PickPlanner(robot, ghost, "de-astar", 0)
+    planner, hanging = episode.planner, episode.others()
+    assert not planner.way_back_clear(line[::-1], fruit, hanging, payload)  # its end: 5 mm
+    way = episode._way_back(fruit, line, 0.0, 1.0, PULL_BACK_M, payload)
+    assert way is not None and way.path is line and 0.0 < way.end < 1.0, way
+    run = path_samples(way.path, way.start, way.end, 40)
+    assert planner.way_back_clear(run[::-1], fruit, hanging, payload)
+    gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
+    assert gap[-1] - fruit.radius >= RETREAT_END_CLEARANCE_M  # ends clear, short of the leaf
 
 
 def test_a_retreat_with_no_way_back_yet_holds_still_and_looks_again(robot, monkeypatch):
