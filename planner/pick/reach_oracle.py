@@ -50,7 +50,7 @@ rerun.
 from __future__ import annotations
 
 import zlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -100,6 +100,12 @@ FIRST_CHUNK, MAX_CHUNK = 32, 512
 """Candidates are solved in batches, growing from the first (cheap early exits) to the last."""
 PRUNE_TOLERANCE_M = 2e-3
 """Slack in the exact pruning for IK residuals (1e-4 m and rad at most)."""
+
+
+Accept = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple["np.ndarray | None", str]]
+"""A further test of a stance that passed every other (`reach`): given its whole-body q, approach
+axis and contact point, the q to take (q itself, or another arm branch of its pre-grasp), or
+None and why not."""
 
 
 class ReachOracle:
@@ -268,8 +274,11 @@ class ReachOracle:
         return ""
 
     # -- the search --------------------------------------------------------------------------
-    def reach(self, fruit: Fruit) -> FruitReach:
-        """Search for one valid stance for `fruit` (see the module docstring)."""
+    def reach(self, fruit: Fruit, accept: Accept | None = None, max_refused: int = 1) -> FruitReach:
+        """Search for one valid stance for `fruit` (see the module docstring). With `accept`,
+        a stance that passes every test is also put to it (`Accept`): one it refuses is
+        counted under its reason and the search goes on, up to `max_refused` refusals (then
+        the search stops, incomplete)."""
         pos = np.asarray(fruit.pos, dtype=float)
         rng = np.random.default_rng([self.seed, zlib.crc32(fruit.name.encode())])
         others = [f for f in self.hanging if f.name != fruit.name]
@@ -304,18 +313,22 @@ class ReachOracle:
                 break
             batch.append((*cand, pre, contact))
             if len(batch) >= chunk:
-                found = self._judge(batch, st)
+                found = self._judge(batch, st, accept, max_refused)
                 if found is not None:
                     return reachable(fruit, found, st, self.robot.home_arm_q)
+                if accept is not None and st.refused >= max_refused:
+                    return unreachable(fruit, st)
                 batch, chunk = [], min(2 * chunk, MAX_CHUNK)
-        found = self._judge(batch, st)
+        found = self._judge(batch, st, accept, max_refused)
         if found is not None:
             return reachable(fruit, found, st, self.robot.home_arm_q)
         return unreachable(fruit, st)
 
-    def _judge(self, batch: list[tuple], st: SearchTally) -> tuple | None:
-        """IK for a batch of candidates at once, then the acceptance tests in candidate order:
-        the first candidate that passes them all as (candidate, q), else None."""
+    def _judge(self, batch: list[tuple], st: SearchTally, accept: Accept | None = None,
+               max_refused: int = 1) -> tuple | None:  # fmt: skip
+        """IK for a batch of candidates at once, then the acceptance tests in candidate order
+        (and `accept`, see `reach`): the first candidate that passes them all as
+        (candidate, q), else None."""
         if not batch:
             return None
         st.ik_solves += len(batch)
@@ -374,6 +387,17 @@ class ReachOracle:
                 st.seen[qkey] = reason_class(why)
                 st.reasons[st.seen[qkey]] += 1
                 continue
+            if accept is not None:
+                taken, why = accept(q, axis, contact)
+                if taken is None:
+                    st.seen[qkey] = reason_class(why)
+                    st.reasons[st.seen[qkey]] += 1
+                    st.refused += 1
+                    if st.refused >= max_refused:
+                        st.complete = False
+                        return None
+                    continue
+                q = taken
             return batch[k], q
         return None
 

@@ -72,6 +72,8 @@ class SearchTally:
     candidates: int = 0
     ik_solves: int = 0
     skipped: int = 0
+    refused: int = 0
+    """Stances that passed every test and that `ReachOracle.reach`'s `accept` refused."""
     complete: bool = True
 
 

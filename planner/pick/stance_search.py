@@ -48,6 +48,13 @@ generators, seeds 10600:10606, 8 fruit, are unchanged (a search that fails costs
 solve more)."""
 
 
+WIDE_STANCES_JUDGED = 3
+"""Stances of the wide search that may be refused (no arm path from home, on any of its arm
+branches) before the search gives up. Shelf 19000 (8 fruit), orange_0_0_0: the one stance
+found had a pre-grasp that neither de-astar (100000 expansions) nor RRT-Connect (200000) joined
+to home, on any of 3 other arm branches; the fruit was given up."""
+
+
 OTHER_ARM_SEEDS = 24
 """When the wide search's stance has no arm path from home, arm-only IK from this many seeds
 looks for the pre-grasp's other arm branches, the base where it stands; of them up to
@@ -265,43 +272,54 @@ class StanceSearch:
         """When the usual candidates all fail: the reachability oracle's search (approach axes
         over the whole sphere, base seeds on rings, more arm seeds; batched IK and exact
         pruning) with the hanging fruit as obstacles, from where the robot is, on a budget
-        of WIDE_IK_SOLVES; its stance is judged again by the same tests (`check_candidate`)."""
+        of WIDE_IK_SOLVES; each stance it finds is judged again by the same tests
+        (`check_candidate`), the arm's path from home included, and the search goes on past
+        one refused, up to WIDE_STANCES_JUDGED of them."""
         from picksim.planner.pick.pick_planner import RETRY_EFFORT  # they build on this module
         from picksim.planner.pick.reach_oracle import ReachOracle
 
-        wide = ReachOracle(self.robot, self.scene, self.seed, self, WIDE_IK_SOLVES, hanging, q)
-        found = wide.reach(fruit)
-        tried = failure.candidates_tried + int(found.why.get("candidates", 0))
-        if not found.reachable:
-            return StanceFailure(failure.reason, tried, failure.ik_failures)
-        pos = np.asarray(fruit.pos, dtype=float)
-        _, contact = pregrasp_and_contact(pos, fruit.radius, found.axis)
-
-        # the last candidate there is: its arm path from home is planned on RETRY_EFFORT x the
-        # budget, as every stage's second try (shelf seed 9001: the oracle's stance for
+        # the last candidates there are: their arm path from home is planned on RETRY_EFFORT x
+        # the budget, as every stage's second try (shelf seed 9001: the oracle's stance for
         # orange_0_0_3 was refused for "no arm path from home (budget_exhausted)" at 1 x)
-        def judged(q: np.ndarray) -> tuple[np.ndarray | None, str]:
+        def judged(q: np.ndarray, axis: np.ndarray, contact: np.ndarray):
             return check_candidate(
-                self.ik, q, contact, found.axis, tests.checker, self.base.base_ok,
+                self.ik, q, contact, axis, tests.checker, self.base.base_ok,
                 lambda stance_q: tests.drive(stance_q, RETRY_EFFORT), tests.arm, tests.line,
             )  # fmt: skip
 
-        q = found.q
-        line, why = judged(q)  # the oracle's tests, plus the arm path from home (`drive_check`)
-        if line is None and NO_HOME_PATH in why:
-            others = self._other_arms(fruit, found.q, found.axis, tests.checker)
-            for other in others:
-                line, _ = judged(other)
-                if line is not None:
-                    q = other
-                    break
-            else:
-                why += f"; nor from {len(others)} other arm branches" if others else ""
-        if line is None:
-            return StanceFailure(f"wide search: {why}", tried, failure.ik_failures,
-                                 NO_HOME_PATH in why)  # fmt: skip
-        arm_motion = float(np.linalg.norm(q[self.robot.arm_slice] - self.robot.home_arm_q))
-        return Stance(q, line, found.axis, contact, ARM_WEIGHT * arm_motion, tried)
+        refusals: list[str] = []
+        lines: list[np.ndarray] = []
+
+        def accept(q: np.ndarray, axis: np.ndarray, contact: np.ndarray):
+            line, why = judged(q, axis, contact)  # the oracle's tests, plus the path from home
+            if line is None and NO_HOME_PATH in why:
+                others = self._other_arms(fruit, q, axis, tests.checker)
+                for other in others:
+                    line, _ = judged(other, axis, contact)
+                    if line is not None:
+                        q = other
+                        break
+                else:
+                    why += f"; nor from {len(others)} other arm branches" if others else ""
+            if line is None:
+                refusals.append(why)
+                return None, why
+            lines.append(line)
+            return q, ""
+
+        wide = ReachOracle(self.robot, self.scene, self.seed, self, WIDE_IK_SOLVES, hanging, q)
+        found = wide.reach(fruit, accept, WIDE_STANCES_JUDGED)
+        tried = failure.candidates_tried + int(found.why.get("candidates", 0))
+        if not found.reachable and not refusals:
+            return StanceFailure(failure.reason, tried, failure.ik_failures)
+        if not found.reachable:
+            more = f" (and {len(refusals) - 1} more stances refused)" if len(refusals) > 1 else ""
+            return StanceFailure(f"wide search: {refusals[0]}{more}", tried, failure.ik_failures,
+                                 any(NO_HOME_PATH in why for why in refusals))  # fmt: skip
+        _, contact = pregrasp_and_contact(np.asarray(fruit.pos, dtype=float), fruit.radius,
+                                          found.axis)  # fmt: skip
+        arm_motion = float(np.linalg.norm(found.q[self.robot.arm_slice] - self.robot.home_arm_q))
+        return Stance(found.q, lines[-1], found.axis, contact, ARM_WEIGHT * arm_motion, tried)
 
     def _other_arms(
         self, fruit: Fruit, q: np.ndarray, axis: np.ndarray, checker: WholeBodyChecker

@@ -52,6 +52,28 @@ def test_open_space_fruit_is_reachable(toy, toy_oracle):
     assert out.why["level"] == reach_verdict.LEVEL_NAMES[0]  # the fast search's own candidates
 
 
+def test_a_stance_refused_by_the_callers_test_is_counted_and_the_search_goes_on(toy, robot):
+    """`reach(fruit, accept, max_refused)`: a stance that passes every test is put to
+    `accept`; one it refuses is counted under its reason and the search goes on to another
+    stance, up to `max_refused` refusals, after which the search stops, incomplete."""
+    fruit = toy.fruit[0]
+    first = ReachOracle(robot, toy, seed=0).reach(fruit)
+    assert first.reachable
+    asked = []
+
+    def refuse_the_first(q, axis, contact):
+        asked.append(np.asarray(q).copy())
+        return (None, "no arm path from home (budget_exhausted)") if len(asked) == 1 else (q, "")
+
+    other = ReachOracle(robot, toy, seed=0).reach(fruit, refuse_the_first, 2)
+    assert other.reachable and len(asked) == 2
+    assert np.allclose(asked[0], first.q) and np.allclose(other.q, asked[1])
+    assert not np.allclose(other.q, first.q)
+    refused = ReachOracle(robot, toy, seed=0).reach(fruit, lambda *a: (None, "no way (x)"), 1)
+    assert not refused.reachable and refused.why["search"] == "budget exhausted"
+    assert refused.why["reasons"].get("no way") == 1  # its reason, without the particulars
+
+
 def test_boxed_and_high_fruit_are_unreachable_with_why(toy, toy_oracle):
     boxed = toy_oracle.reach(toy.fruit[1])
     assert not boxed.reachable and boxed.why["search"] == "complete"

@@ -90,3 +90,14 @@ def test_a_pre_grasp_with_no_path_from_home_is_tried_on_its_other_arm_branches()
     assert planner.pregrasp_path(found.q_pregrasp, hanging).solved
     tip = robot.tcp_pose(found.approach[-1]).translation
     assert np.linalg.norm(tip - found.contact_point) < 1e-3
+
+
+def test_the_wide_search_goes_on_past_a_stance_the_arm_cannot_reach_from_home():
+    """Shelf seed 19000, orange_0_0_0, from the start pose, every fruit hanging: the first
+    stance the wide search found had a pre-grasp that neither de-astar (100000 expansions) nor
+    RRT-Connect (200000) joined to home, on any of its 3 other arm branches; the fruit,
+    reachable, was given up. The search now goes on past such a stance (WIDE_STANCES_JUDGED),
+    and the stance it returns has a path from home."""
+    robot, planner, hanging, found = _stance_from_start("shelf", 19000, "orange_0_0_0")
+    assert isinstance(found, Stance), found
+    assert planner.pregrasp_path(found.q_pregrasp, hanging).solved
