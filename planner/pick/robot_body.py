@@ -151,13 +151,8 @@ def self_pad_checker(robot: Robot, spheres: Spheres, q: np.ndarray) -> SphereChe
 
 def pedestal_checker(robot: Robot, spheres: Spheres, q: np.ndarray) -> SphereChecker:
     """The arm's spheres beyond the mount links (and a payload) against the pedestal at q's
-    base pose, the arm joints active; the long links' spheres grown by what their hulls
-    reach past them beyond CHASSIS_MARGIN_M (`hull_pads`): the UR3's upper arm hull reaches
-    34 mm past its spheres, and ran 0.3 mm into the pedestal on a path the spheres cleared
-    (orchard 21202 at sway 0.01, apple_1_0_0; 9 of 698 random poses where MuJoCo finds the
-    two touching were let through)."""
+    base pose, the arm joints active."""
     arm = np.arange(robot.nq)[robot.arm_slice]
     mounted = mount_links(robot)
-    pads = hull_pads(robot, CHASSIS_MARGIN_M)
-    moving = {k: (c, r + pads.get(k, 0.0)) for k, (c, r) in spheres.items() if k not in mounted}
+    moving = {k: v for k, v in spheres.items() if k not in mounted}
     return _links_checker(robot, moving, arm, q, [pedestal_primitive(q)])

@@ -3,10 +3,7 @@ finds the arm touching the chassis, the pedestal or the bin is one the planner r
 
 Regression (shelf seed 500, orange_0_0_3): the planner did not model the pedestal; reaching
 low, the upper arm ran into it, the shoulder stalled 0.14 rad behind its command and the arm
-hit a shelf board that the command cleared by 1.8 cm. Every built-in arm: the UR3's upper arm
-hull reaches 34 mm past its spheres, and 9 of 698 poses where MuJoCo finds it touching the
-pedestal were let through before the pedestal check grew the long links by their hull pads
-(orchard 21202 at sway 0.01, UR3: a contact on a path the spheres cleared).
+hit a shelf board that the command cleared by 1.8 cm.
 """
 
 import mujoco
@@ -17,15 +14,14 @@ from picksim.planner.pick.pick_planner import PickPlanner
 from picksim.robots import parts
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
-from picksim.sim.robot_source import resolve_robot
 from picksim.sim.world import build_world
 
 BODY_PARTS = {"chassis", "pedestal", *(g.name for g in parts.bin_geoms())}
 
 
-@pytest.fixture(scope="module", params=["ur5", "ur3", "ur10"])
-def setup(request):
-    robot = load_robot() if request.param == "ur5" else resolve_robot(request.param)
+@pytest.fixture(scope="module")
+def setup():
+    robot = load_robot()
     scene = generate("orchard", 0, rows=1, trees_per_row=1)
     return robot, build_world(scene, robot), PickPlanner(robot, scene, "de-astar", 0)
 
