@@ -154,5 +154,21 @@ def pedestal_checker(robot: Robot, spheres: Spheres, q: np.ndarray) -> SphereChe
     base pose, the arm joints active."""
     arm = np.arange(robot.nq)[robot.arm_slice]
     mounted = mount_links(robot)
-    moving = {k: v for k, v in spheres.items() if k not in mounted}
+    pads = hull_pads(robot, CHASSIS_MARGIN_M)
+    moving = {k: (c, _between_motors_padded(c, r, pads.get(k, 0.0)))
+              for k, (c, r) in spheres.items() if k not in mounted}  # fmt: skip
     return _links_checker(robot, moving, arm, q, [pedestal_primitive(q)])
+
+
+def _between_motors_padded(centers: np.ndarray, radii: np.ndarray, pad: float) -> np.ndarray:
+    """The radii of a link's spheres, those between its end motors grown by `pad`: a long
+    link's hull bulges past its spheres along the tube between the motors, where the mesh is
+    concave; the motor spheres themselves hug the mesh (and the shoulder's sit by the pedestal
+    at every pose). Between: centres farther than the largest radius from both ends."""
+    radii = np.asarray(radii, dtype=float)
+    if pad <= 0.0 or len(radii) < 3:
+        return radii
+    d = np.linalg.norm(np.asarray(centers, dtype=float), axis=1)
+    reach = float(radii.max())
+    between = (d > d.min() + reach) & (d < d.max() - reach)
+    return radii + pad * between
