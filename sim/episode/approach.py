@@ -110,9 +110,13 @@ def _commands(arc: _Arc, s0: float, s1: float, dur: float, dt: float,
     s0 to s1 in `dur`, and of the instant one step later (the velocity feed-forward): what
     `follow_path` computes step by step, all at once (the same numbers)."""
     t = np.arange(1, n + 1) * dt
-    now = arc.at_many(s0 + (s1 - s0) * _smoothsteps(t / dur))
-    ahead = arc.at_many(s0 + (s1 - s0) * _smoothsteps((t + dt) / dur))
-    return now, ahead
+    return _at_times(arc, s0, s1, dur, t), _at_times(arc, s0, s1, dur, t + dt)
+
+
+def _at_times(arc: _Arc, s0: float, s1: float, dur: float, t: np.ndarray) -> np.ndarray:
+    """The configurations `t` seconds into a smoothstep motion along `arc` from fraction s0 to
+    s1 in `dur`."""
+    return arc.at_many(s0 + (s1 - s0) * _smoothsteps(t / dur))
 
 
 def path_samples(path: np.ndarray, start: float, end: float, n: int) -> np.ndarray:
@@ -125,8 +129,8 @@ def motion_samples(path: np.ndarray, start: float, end: float, duration_s: float
                    later_s: np.ndarray) -> np.ndarray:  # fmt: skip
     """(len(later_s), nq) configurations that `follow_path` commands `later_s` seconds into a
     motion along `path` from fraction `start` to `end` in `duration_s`."""
-    x = np.asarray(later_s, dtype=float) / max(duration_s, 1e-9)
-    return _Arc(path).at_many(start + (end - start) * _smoothsteps(x))
+    later = np.asarray(later_s, dtype=float)
+    return _at_times(_Arc(path), start, end, max(duration_s, 1e-9), later)
 
 
 def follow_path(

@@ -375,12 +375,9 @@ class NearFruitMotions:
         """`_sway_gap` of a sphere of `radius` at points[i] `later[i]` seconds from now."""
         now = float(self.data.time)
         gap = float("inf")
-        for k, other in enumerate(self.world.scene.fruit):
-            if other.name == self.held or other.name in self.in_bin:
-                continue
-            if not self.data.eq_active[self.sway.eq_ids[k]]:
+        for k, other, pos, swaying in self._loose_fruit():
+            if not swaying:
                 continue  # off its stem: still, an obstacle of the planning world
-            pos = self.data.xpos[self.world.model.body(f"fruit/{other.name}").id]
             centres = self.sway.ahead(k, now, pos, later)
             apart = np.linalg.norm(points - centres, axis=1) - radius - other.radius
             gap = min(gap, float(np.min(apart - SWAY_PASS_MARGIN_M - SWAY_DRIFT_MPS * later)))

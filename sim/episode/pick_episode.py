@@ -9,7 +9,7 @@ pick a failure, and a fruit counts as picked only when its body ends inside the 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -130,16 +130,22 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         after a failed pick); not the fruit in the bin or in the cup. A fruit swaying on its
         stem is the line its sway sweeps (`SwayingFruit`), not where it is this instant."""
         out: list[Fruit] = []
-        for k, f in enumerate(self.world.scene.fruit):
-            if f.name in self.in_bin or f.name == self.held:
-                continue
-            pos = self.data.xpos[self.world.model.body(f"fruit/{f.name}").id]
-            if self.sway.active and self.data.eq_active[self.sway.eq_ids[k]]:
+        for k, f, pos, swaying in self._loose_fruit():
+            if swaying:
                 mid, half = self.sway.envelope(k, float(self.data.time), pos)
                 out.append(SwayingFruit(**{**vars(f), "pos": _vec(mid), "sway": _vec(half)}))
             else:
                 out.append(dataclasses.replace(f, pos=_vec(pos)))
         return out
+
+    def _loose_fruit(self) -> Iterator[tuple[int, Fruit, np.ndarray, bool]]:
+        """Every fruit neither in the bin nor in the cup: its index, itself, where MuJoCo has
+        it now, and whether it sways on its stem (`others`, and the retreat's `_sway_gap`)."""
+        for k, f in enumerate(self.world.scene.fruit):
+            if f.name in self.in_bin or f.name == self.held:
+                continue
+            pos = self.data.xpos[self.world.model.body(f"fruit/{f.name}").id]
+            yield k, f, pos, bool(self.sway.active and self.data.eq_active[self.sway.eq_ids[k]])
 
     def _event(self, text: str, level: str = "INFO") -> None:
         if self.recorder is not None:
