@@ -85,7 +85,7 @@ def run_episode(
     default exact); `robot` is a built-in robot (`ur3`, `ur5`, `ur10`) or a robot .json file.
     Bad input (unknown planner or option, a start pose in collision, a bad scene) raises
     picksim.sim.errors.InputError, SceneError or ValueError, with a one-line message."""
-    from picksim.planner.pick.order import DEFAULT_ORDER
+    from picksim.planner.pick.order_names import DEFAULT_ORDER
     from picksim.sim.evaluation.episode_job import check_episode_args, run_pick
 
     order = order or DEFAULT_ORDER

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from picksim.robots.arm_description import DEFAULT_ROBOT, builtin_names
-from picksim.robots.robot import Robot, load_robot
 from picksim.robots.ur_source import RobotDataMissing
 from picksim.sim.errors import InputError
+
+if TYPE_CHECKING:
+    from picksim.robots.robot import Robot
 
 ROBOT_HELP = (
     f"robot on the base: {', '.join(builtin_names())} (default {DEFAULT_ROBOT}) or a robot .json "
@@ -17,6 +20,8 @@ ROBOT_HELP = (
 
 def resolve_robot(arg: str = DEFAULT_ROBOT) -> Robot:
     """The robot of `arg`; a bad name or file is an InputError (one line)."""
+    from picksim.robots.robot import load_robot  # Pinocchio: loaded when a robot is built
+
     try:
         return load_robot(arg)
     except (ValueError, RobotDataMissing) as exc:

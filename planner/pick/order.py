@@ -205,22 +205,3 @@ ORDERS: dict[str, Callable[..., np.ndarray]] = {
     "exact": lambda start, cost, seed=0: exact(*finite(start, cost)),
 }
 """Each (start, cost, seed) -> order; infinite costs count as UNREACHABLE_S."""
-DEFAULT_ORDER = "exact"
-"""Measured best (scripts/bench_throughput.py, paired): orchard seeds 7100-7119 with an earlier
-picksim, episode time -13.7% against nearest-first (worst seed -2.2%, shorter on 20 of
-20), two-opt -11.7% and de -12.0% (each longer than nearest-first on 1 seed); seeds
-10000:10050 with the motions at the robot's speed (dd5e921), -6.5% against nearest (longer on
-17 of 50 seeds, the worst by 16.8%) and -6.8% against nearest-each."""
-NEAREST = "nearest"
-"""In an episode, "nearest" is the classic greedy baseline with no plan: each time, the fruit
-nearest to the base in the plane (`PickEpisode.next_fruit`), picked from where the base
-stands when the arm reaches it from there (stances shared greedily)."""
-NEAREST_EACH = "nearest-each"
-"""Nearest-first with a stance of its own for every fruit: the base is driven to a stance
-searched for each fruit (the one where it stands is tried only when that search finds none).
-picksim before stance sharing (ccef6d5): the issue's baseline, beside which "nearest" is the
-stronger one."""
-UNPLANNED = (NEAREST, NEAREST_EACH)
-"""The orders an episode follows with no visit plan."""
-EPISODE_ORDERS = (*UNPLANNED, *(o for o in ORDERS if o not in UNPLANNED))
-"""Every order an episode takes (`--order`)."""

@@ -15,19 +15,22 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from picksim.planner.pick.order import DEFAULT_ORDER
+from picksim.planner.pick.order_names import DEFAULT_ORDER
 from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim import provenance
 from picksim.sim.cli.cli_run import add_order_argument
 from picksim.sim.errors import InputError
-from picksim.sim.evaluation.episode_job import RECORD_MODES, EpisodeSpec, check_episode_args
 from picksim.sim.evaluation.eval_backends import BACKENDS, open_backend, run_specs
 from picksim.sim.evaluation.eval_store import ResultStore, result_row, sort_key
 from picksim.sim.outputs import atomic_write
-from picksim.sim.recording.recording import DEFAULT_RATE_HZ
+from picksim.sim.recording.defaults import DEFAULT_RATE_HZ, RECORD_MODES
 from picksim.sim.robot_source import ROBOT_HELP, robot_arg
 from picksim.sim.scene_source import resolve_scene
+
+if TYPE_CHECKING:  # the episode machinery loads once the arguments are read (a bad flag: 0.3 s)
+    from picksim.sim.evaluation.episode_job import EpisodeSpec
 
 DEFAULT_PLANNER = "de-astar"
 CSV_EVERY_S = 5.0
@@ -77,6 +80,8 @@ def parse_seeds(text: str) -> range:
 
 
 def _specs(args: argparse.Namespace, seeds: range, out: Path) -> list[EpisodeSpec]:
+    from picksim.sim.evaluation.episode_job import EpisodeSpec
+
     return [
         EpisodeSpec(
             scene=scene,
@@ -98,6 +103,8 @@ def _specs(args: argparse.Namespace, seeds: range, out: Path) -> list[EpisodeSpe
 
 
 def _check(args: argparse.Namespace) -> range:
+    from picksim.sim.evaluation.episode_job import check_episode_args
+
     seeds = parse_seeds(args.seeds)
     args.planner = args.planner or [DEFAULT_PLANNER]
     args.sway = args.sway or [0.0]

@@ -11,26 +11,16 @@ import math
 import time
 from pathlib import Path
 
-from picksim.planner.pick.order import DEFAULT_ORDER, EPISODE_ORDERS
+from picksim.planner.pick.order_names import DEFAULT_ORDER, EPISODE_ORDERS
 from picksim.robots.arm_description import DEFAULT_ROBOT
 from picksim.sim import provenance
-from picksim.sim.episode.hold_episode import run_hold
 from picksim.sim.errors import InputError
-from picksim.sim.evaluation.episode_job import check_episode_args, run_pick
-from picksim.sim.evaluation.summary import print_summary
 from picksim.sim.outputs import staged_outputs, write_json
-from picksim.sim.recording.recording import (
-    DEFAULT_RATE_HZ,
-    DEFAULT_VIEWER_PORT,
-    DEFAULT_VIEWER_URL,
-    EpisodeRecorder,
-    check_reachable,
-    spawn_viewer,
-    stream_url,
-)
+from picksim.sim.recording.defaults import DEFAULT_RATE_HZ, DEFAULT_VIEWER_PORT, DEFAULT_VIEWER_URL
 from picksim.sim.robot_source import ROBOT_HELP, resolve_robot, robot_arg
 from picksim.sim.scene_source import DEFAULT_SCENE, DEFAULT_SEED, resolve_scene
-from picksim.sim.world import build_world
+
+# MuJoCo, Pinocchio and Rerun load once the arguments are read: a bad flag answers in 0.3 s.
 
 DEFAULT_PLANNER = "de-astar"
 
@@ -54,6 +44,8 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def _url_arg(text: str) -> str:
+    from picksim.sim.recording.recording import stream_url
+
     try:
         return stream_url(text)
     except ValueError as exc:
@@ -90,6 +82,8 @@ def add_live_arguments(p: argparse.ArgumentParser) -> None:
 def _live_url(args: argparse.Namespace) -> str | None:
     """The gRPC URL to stream to (a viewer spawned now if asked), None for a file-only run.
     Raises InputError when nothing listens there."""
+    from picksim.sim.recording.recording import check_reachable, spawn_viewer
+
     if args.spawn is not None:
         return spawn_viewer(args.spawn)
     if args.connect is not None:
@@ -120,6 +114,9 @@ def _check_common(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from picksim.sim.evaluation.episode_job import check_episode_args, run_pick
+    from picksim.sim.evaluation.summary import print_summary
+
     _check_common(args)
     check_episode_args(args.planner, args.fruits, args.sway)
     scene = resolve_scene(args.scene, args.seed)
@@ -137,6 +134,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def hold(args: argparse.Namespace) -> int:
+    from picksim.sim.episode.hold_episode import run_hold
+    from picksim.sim.recording.recording import EpisodeRecorder
+    from picksim.sim.world import build_world
+
     t0 = time.perf_counter()
     _check_common(args)
     if not (math.isfinite(args.duration) and 0 < args.duration <= 3600):

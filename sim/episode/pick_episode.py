@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from picksim.planner.pick.order import DEFAULT_ORDER, EPISODE_ORDERS, NEAREST_EACH, UNPLANNED
+from picksim.planner.pick.order_names import DEFAULT_ORDER, EPISODE_ORDERS, NEAREST_EACH, UNPLANNED
 from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner, SwayingFruit
 from picksim.planner.pick.stance import Stance, StanceFailure
 from picksim.planner.pick.visit_plan import VisitPlan, plan_visits

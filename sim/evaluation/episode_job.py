@@ -19,7 +19,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from picksim.planner.pick.order import DEFAULT_ORDER, EPISODE_ORDERS
+from picksim.planner.pick.order_names import DEFAULT_ORDER, EPISODE_ORDERS
 from picksim.planner.pick.reach_oracle import DEFAULT_MAX_IK_SOLVES, ReachOracle, ripe_fruit
 from picksim.planner.registry import planner_error
 from picksim.robots.arm_description import DEFAULT_ROBOT
@@ -30,13 +30,11 @@ from picksim.sim.episode.hold_episode import check_start
 from picksim.sim.episode.pick_episode import PickEpisode
 from picksim.sim.errors import InputError
 from picksim.sim.evaluation.episode_metrics import episode_metrics
-from picksim.sim.recording.recording import DEFAULT_RATE_HZ, EpisodeRecorder
+from picksim.sim.recording.defaults import DEFAULT_RATE_HZ
+from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.robot_source import resolve_robot
 from picksim.sim.scene_source import resolve_scene
 from picksim.sim.world import build_world
-
-RECORD_MODES = ("none", "failures", "all")
-
 
 MAX_SWAY_M = 0.2
 

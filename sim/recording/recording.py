@@ -35,14 +35,15 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from picksim.sim.errors import InputError
+from picksim.sim.recording.defaults import (  # noqa: F401 (the recording's own defaults)
+    DEFAULT_RATE_HZ,
+    DEFAULT_VIEWER_PORT,
+    DEFAULT_VIEWER_URL,
+)
 from picksim.sim.recording.rerun_geometry import geom_archetype, quat_xyzw
 from picksim.sim.world import World
 
 TIMELINE = "sim_time"
-DEFAULT_RATE_HZ = 30.0
-DEFAULT_VIEWER_PORT = 9876
-DEFAULT_VIEWER_URL = f"rerun+http://127.0.0.1:{DEFAULT_VIEWER_PORT}/proxy"
-"""Rerun's default gRPC address (what `rr.GrpcSink()` connects to in rerun-sdk 0.41)."""
 LIVE_PERIOD_S = 0.5
 """While streaming live, buffered samples are sent every this many wall-clock seconds (one send
 is ~40 `send_columns` calls, ~20 ms here: much more often would slow the episode down)."""

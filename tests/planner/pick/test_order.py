@@ -17,6 +17,7 @@ from picksim.planner.pick.order import (
     tour_cost,
     two_opt,
 )
+from picksim.planner.pick.order_names import DEFAULT_ORDER, EPISODE_ORDERS, PLANNED_ORDERS
 from picksim.planner.pick.visit_plan import drive_seconds
 from picksim.robots.limits import BASE_ACCELERATION, BASE_VELOCITY
 
@@ -93,3 +94,9 @@ def test_unreachable_visits_are_avoided_and_never_crash_held_karp():
     assert ORDERS["exact"](start, cost)[-1] == 2  # ...so it goes last
     all_inf = np.full((4, 4), np.inf)
     assert sorted(exact(np.full(4, np.inf), all_inf).tolist()) == [0, 1, 2, 3]
+
+
+def test_the_order_names_the_command_line_offers_are_the_orders_solved():
+    assert tuple(o for o in ORDERS if o != "nearest") == PLANNED_ORDERS
+    assert "nearest" in ORDERS and DEFAULT_ORDER in PLANNED_ORDERS
+    assert len(set(EPISODE_ORDERS)) == len(EPISODE_ORDERS) == len(PLANNED_ORDERS) + 2

@@ -44,3 +44,38 @@ def test_help_and_a_mistyped_subcommand_answer_without_importing_the_simulator()
     assert "heavy [] []" in run.stdout, run.stdout
     errors = [line for line in run.stderr.splitlines() if line]
     assert len(errors) == 1 and "invalid choice: 'evl'" in errors[0], run.stderr
+
+
+def test_a_bad_flag_of_run_or_eval_answers_without_importing_the_simulator():
+    """The episode machinery (MuJoCo, Pinocchio, numba's kernels, Rerun: 3-5 s of imports)
+    loads once the arguments are read: a mistyped flag is one line and exit code 2 at once."""
+    probe = (
+        "import sys\n"
+        "from picksim.sim.cli.main import main\n"
+        "argv = sys.argv[1:]\n"
+        "try:\n"
+        "    main(argv)\n"
+        "except SystemExit as exc:\n"
+        "    print('exit', exc.code)\n"
+        "heavy = [m for m in ('mujoco', 'pinocchio', 'numba', 'rerun') if m in sys.modules]\n"
+        "print('heavy', heavy)\n"
+    )
+    for argv, why in (
+        (
+            ["eval", "--scene", "orchard", "--seeds", "0:1", "--out", "o", "--bogus"],
+            "unrecognized arguments: --bogus",
+        ),
+        (["run", "--seed", "x"], "argument --seed: invalid int value: 'x'"),
+        (["run", "--order", "fastest"], "argument --order: invalid choice: 'fastest'"),
+        (
+            ["eval", "--scene", "orchard", "--out", "o", "--record", "some"],
+            "argument --record: invalid choice: 'some'",
+        ),
+    ):
+        run = subprocess.run(
+            [sys.executable, "-c", probe, *argv], capture_output=True, text=True, timeout=60
+        )  # fmt: skip
+        assert run.returncode == 0, run.stderr
+        assert "exit 2" in run.stdout and "heavy []" in run.stdout, (argv, run.stdout)
+        errors = [line for line in run.stderr.splitlines() if line]
+        assert len(errors) == 1 and why in errors[0], (argv, run.stderr)
