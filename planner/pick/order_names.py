@@ -10,7 +10,9 @@ DEFAULT_ORDER = "exact"
 picksim, episode time -13.7% against nearest-first (worst seed -2.2%, shorter on 20 of
 20), two-opt -11.7% and de -12.0% (each longer than nearest-first on 1 seed); seeds
 10000:10050 with the motions at the robot's speed (dd5e921), -6.5% against nearest (longer on
-17 of 50 seeds, the worst by 16.8%) and -6.8% against nearest-each."""
+17 of 50 seeds, the worst by 16.8%) and -6.8% against nearest-each; the same seeds at 9f23b96,
+-6.3% against nearest (longer on 19, the worst by 20.8%) and -8.6% against nearest-each
+(longer on 12, the worst by 28.2%)."""
 NEAREST = "nearest"
 """In an episode, "nearest" is the classic greedy baseline with no plan: each time, the fruit
 nearest to the base in the plane (`PickEpisode.next_fruit`), picked from where the base

@@ -58,6 +58,13 @@ its anchor was within 4 mm of the prediction 0.35 s on, and within 6-13 mm over 
 10717 at sway 0.04, 10 s of every fruit); one that knocks into a neighbour is not."""
 ESCAPE_TILTS_DEG = (30.0, 60.0, 90.0)
 """Tilts from the pull line of the escape lines tried when the pull line is not clear."""
+STEP_OFF_M = (0.02, 0.04)
+"""Where no straight way back keeps the held fruit clear (it is wedged between a leaf and a
+branch), the cup first steps this far aside, in one of the STEP_OFF_TRIES directions (of
+STEP_OFF_DIRECTIONS) that take the held fruit furthest from the tree, and then backs out
+parallel to the pull line."""
+STEP_OFF_DIRECTIONS = 32
+STEP_OFF_TRIES = 6
 ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
 """Lengths of the pull line and of an escape line tried, as parts of the way back: a shorter
 one that ends with the held fruit clear (`way_back_clear`) is enough for the drop's motion to
@@ -345,6 +352,25 @@ class NearFruitMotions:
                 along = f"along escape line {k + 1} at {part:.2f} ({why})"
                 yield WayBack(alt, 0.0, 1.0, along, back_m * part)
                 break
+        for step in STEP_OFF_M:  # a step off what holds the fruit in, then back
+            for away in self._step_off_directions(fruit, q, payload, hanging, step):
+                first, _ = self.planner.checked_line(q, tcp + away * step, axis, hanging, fruit)
+                if first is None:
+                    continue
+                for part in ESCAPE_LENGTHS:
+                    end_tcp = tcp + away * step - axis * back_m * part
+                    second, _ = self.planner.checked_line(
+                        first[-1], end_tcp, axis, hanging, fruit
+                    )  # fmt: skip
+                    if second is None:
+                        continue
+                    path = np.vstack([first, second[1:]])
+                    if not self.planner.way_back_clear(path[::-1], fruit, hanging, payload):
+                        continue
+                    along = (f"{step * 100:.0f} cm aside, then {part:.2f} of the way back"
+                             f" ({why})")  # fmt: skip
+                    yield WayBack(path, 0.0, 1.0, along, step + back_m * part)
+                    break
 
     def _sway_gap(self, way: WayBack, payload: Payload) -> float:
         """The least predicted gap, less SWAY_PASS_MARGIN_M and SWAY_DRIFT_MPS x the time
@@ -383,6 +409,19 @@ class NearFruitMotions:
             gap = min(gap, float(np.min(apart - SWAY_PASS_MARGIN_M - SWAY_DRIFT_MPS * later)))
         return gap
 
+    def _step_off_directions(
+        self, fruit: Fruit, q: np.ndarray, payload: Payload, hanging: list, step_m: float
+    ) -> list[np.ndarray]:
+        """Up to STEP_OFF_TRIES unit directions (of STEP_OFF_DIRECTIONS spread over the
+        sphere) that a step of `step_m` along takes the held fruit furthest from the tree,
+        best first; only those that take it further than it is now."""
+        world = self.planner.world_environment(hanging, fruit)
+        center = self.planner.held_centers(q[None], payload)[0]
+        dirs = _sphere_directions(STEP_OFF_DIRECTIONS)
+        gaps = points_clearance(np.vstack([center, center + step_m * dirs]), world)
+        order = np.argsort(-gaps[1:], kind="stable")
+        return [dirs[i] for i in order[:STEP_OFF_TRIES] if gaps[1 + i] > gaps[0]]
+
     def _escape_directions(
         self, fruit: Fruit, axis: np.ndarray, q: np.ndarray, payload: Payload, hanging: list
     ) -> list[np.ndarray]:
@@ -403,3 +442,12 @@ class NearFruitMotions:
                 out.append(-axis * np.cos(tilt) + side * np.sin(tilt))
         out.append(np.array([0.0, 0.0, 1.0]))
         return out
+
+
+def _sphere_directions(n: int) -> np.ndarray:
+    """(n, 3) unit vectors spread evenly over the sphere (a Fibonacci lattice)."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    r = np.sqrt(1.0 - z * z)
+    phi = np.pi * (3.0 - np.sqrt(5.0)) * k
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])

@@ -15,7 +15,7 @@ import pytest
 
 from picksim.planner.collision.environment import environment_from_primitives, points_clearance
 from picksim.planner.pick.pick_planner import Payload, PickPlanner
-from picksim.planner.pick.stance_search import RETREAT_END_CLEARANCE_M
+from picksim.planner.pick.stance_search import RETREAT_CLEARANCE_M, RETREAT_END_CLEARANCE_M
 from picksim.robots.arm_description import UR_REACH_Q
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
@@ -61,6 +61,18 @@ def _reached_with_a_pull_line(robot):
                                              episode.others(), fruit)  # fmt: skip
     assert line is not None, why
     return episode, fruit, q, axis, line
+
+
+def _held_way_back(robot):
+    """`_reached_with_a_pull_line`'s episode, fruit, q and line, the fruit's payload, where the
+    line takes the held fruit from and to, and the unit directions back along the line and
+    level across it."""
+    episode, fruit, q, _, line = _reached_with_a_pull_line(robot)
+    payload = episode.planner.held_payload(fruit)
+    start, end = episode.planner.held_centers(line[[0, -1]], payload)
+    back = (end - start) / np.linalg.norm(end - start)
+    side = np.cross(back, (0.0, 0.0, 1.0))
+    return episode, fruit, q, line, payload, (start, end), back, side / np.linalg.norm(side)
 
 
 def _reach_goal(episode) -> np.ndarray:
@@ -299,12 +311,7 @@ def test_a_pull_line_whose_end_is_not_clear_is_run_as_far_as_clears_the_fruit(ro
     orchard 20017 at sway 0.04, apple_0_0_1 kept 9 mm or more along its whole line, 19 mm at
     0.6 of it, and was let go for the 9 mm at its end. The way taken is the pull line, and it
     ends clear of the leaf."""
-    episode, fruit, q, axis, line = _reached_with_a_pull_line(robot)
-    payload = episode.planner.held_payload(fruit)
-    start, end = episode.planner.held_centers(line[[0, -1]], payload)
-    back = (end - start) / np.linalg.norm(end - start)
-    side = np.cross(back, (0.0, 0.0, 1.0))
-    side /= np.linalg.norm(side)
+    episode, fruit, q, line, payload, (start, end), back, side = _held_way_back(robot)
     half = 0.02  # a leaf 5 mm beside where the held fruit's way back ends
     box = _box_at(end + side * (fruit.radius + half + 0.005), half, "leaf")
     ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, box))
@@ -317,6 +324,49 @@ def test_a_pull_line_whose_end_is_not_clear_is_run_as_far_as_clears_the_fruit(ro
     assert planner.way_back_clear(run[::-1], fruit, hanging, payload)
     gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
     assert gap[-1] - fruit.radius >= RETREAT_END_CLEARANCE_M  # ends clear, short of the leaf
+
+
+def _plate(point, normal, along, half_along, half_wide, half_thick):
+    """A box whose near face is centred on `point`, facing `normal`, long in `along`."""
+    n = normal / np.linalg.norm(normal)
+    a = along - np.dot(along, n) * n
+    a /= np.linalg.norm(a)
+    rot = np.column_stack([a, n, np.cross(a, n)])  # the box's x, y (thin), z
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, rot.flatten())
+    center = np.asarray(point) - n * half_thick
+    size = (half_along, half_thick, half_wide)
+    return Primitive("branch", "box", size, tuple(map(float, center)), tuple(map(float, quat)))
+
+
+def test_a_held_fruit_with_no_straight_way_back_steps_aside_first(robot, monkeypatch):
+    """A branch runs beside the held fruit's way back, 7.6 mm from it and clear of the cup:
+    the pull line, and every part of it, ends under RETREAT_END_CLEARANCE_M from the branch,
+    and is refused. Orchard 20013 at sway 0.04: apple_0_0_0 lay 0.9 mm into a leaf
+    its pull line went 8 mm deeper into; each escape line ran the wrist into a branch on the
+    other side, or the fruit back into the leaf, and the fruit was let go ("no way back").
+    With the escape lines blocked (taken away here), the cup steps aside (STEP_OFF_M) and
+    then backs out parallel to the pull line: the fruit keeps clear, and the arm too."""
+    episode, fruit, q, line, payload, (start, end), back, side = _held_way_back(robot)
+    branch = _plate(start + back * 0.055 - side * 0.046, side, back, 0.035, 0.04, 0.005)
+    ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, branch))
+    episode.planner = PickPlanner(robot, ghost, "de-astar", 0)
+    planner, hanging = episode.planner, episode.others()
+    beside = environment_from_primitives([branch])
+    gap = points_clearance(planner.held_centers(line, payload), beside) - payload.radius
+    assert gap[0] >= RETREAT_END_CLEARANCE_M and 0.005 < gap[3:].max() < RETREAT_END_CLEARANCE_M
+    assert not planner.way_back_clear(line[::-1], fruit, hanging, payload)
+    arm = robot.arm_slice
+    checker = planner.arm_checker(q, hanging, fruit)
+    assert np.all(checker.valid(line[:, arm]))  # the cup itself would pass
+    monkeypatch.setattr(episode, "_escape_directions", lambda *args: [])
+    way = episode._way_back(fruit, line, 0.0, 1.0, PULL_BACK_M, payload)
+    assert way is not None and way.path is not line and "aside" in way.along, way
+    run = path_samples(way.path, way.start, way.end, 60)
+    assert planner.way_back_clear(run[::-1], fruit, hanging, payload)
+    gap = points_clearance(planner.held_centers(run, payload), beside) - payload.radius
+    assert gap.min() >= RETREAT_CLEARANCE_M - 1e-4 and gap[-1] >= RETREAT_END_CLEARANCE_M, gap
+    assert np.all(checker.valid(run[:, arm]))
 
 
 def test_a_retreat_with_no_way_back_yet_holds_still_and_looks_again(robot, monkeypatch):
