@@ -62,7 +62,8 @@ STEP_OFF_M = (0.02, 0.04)
 """Where no straight way back keeps the held fruit clear (it is wedged between a leaf and a
 branch), the cup first steps this far aside, in one of the STEP_OFF_TRIES directions (of
 STEP_OFF_DIRECTIONS) that take the held fruit furthest from the tree, and then backs out
-parallel to the pull line."""
+parallel to the pull line; where that does not pass, the step alone, if it ends with the fruit
+clear (the drop's motion is planned from wherever the retreat ends)."""
 STEP_OFF_DIRECTIONS = 32
 STEP_OFF_TRIES = 6
 ESCAPE_LENGTHS = (1.0, 2.0 / 3.0, 1.0 / 3.0)
@@ -339,12 +340,16 @@ class NearFruitMotions:
         tcp = self.data.site_xpos[self.world.tcp_site].copy()
         ends = self.motion.tcp_points(line[[0, -1]])
         axis = (ends[0] - ends[1]) / max(float(np.linalg.norm(ends[0] - ends[1])), 1e-9)
+        cup = self.robot.tcp_pose(q).rotation[:, 2]  # every line holds the way the cup points:
+        # the pull line, where it is the approach reversed and that was re-aimed at a swaying
+        # fruit, runs off it (trellis 22106 at sway 0.04, tomato_0_0: each escape line, held
+        # at the pull line's direction, turned the wrist 0.7-0.9 rad at once and was refused)
         why = ("a swaying fruit would meet it there" if pull_clear
                else "the pull line would bring the held fruit too close to the tree")  # fmt: skip
         for k, direction in enumerate(self._escape_directions(fruit, axis, q, payload, hanging)):
             for part in ESCAPE_LENGTHS:  # the whole way back, else as far as clears the fruit
                 end_tcp = tcp + direction * back_m * part
-                alt, _ = self.planner.checked_line(q, end_tcp, axis, hanging, fruit)
+                alt, _ = self.planner.checked_line(q, end_tcp, cup, hanging, fruit)
                 if alt is None or not self.planner.way_back_clear(
                     alt[::-1], fruit, hanging, payload
                 ):
@@ -354,14 +359,12 @@ class NearFruitMotions:
                 break
         for step in STEP_OFF_M:  # a step off what holds the fruit in, then back
             for away in self._step_off_directions(fruit, q, payload, hanging, step):
-                first, _ = self.planner.checked_line(q, tcp + away * step, axis, hanging, fruit)
+                first, _ = self.planner.checked_line(q, tcp + away * step, cup, hanging, fruit)
                 if first is None:
                     continue
                 for part in ESCAPE_LENGTHS:
                     end_tcp = tcp + away * step - axis * back_m * part
-                    second, _ = self.planner.checked_line(
-                        first[-1], end_tcp, axis, hanging, fruit
-                    )  # fmt: skip
+                    second, _ = self.planner.checked_line(first[-1], end_tcp, cup, hanging, fruit)
                     if second is None:
                         continue
                     path = np.vstack([first, second[1:]])
@@ -371,6 +374,9 @@ class NearFruitMotions:
                              f" ({why})")  # fmt: skip
                     yield WayBack(path, 0.0, 1.0, along, step + back_m * part)
                     break
+                else:  # no way back from there: the step alone, where it ends clear
+                    if self.planner.way_back_clear(first[::-1], fruit, hanging, payload):
+                        yield WayBack(first, 0.0, 1.0, f"{step * 100:.0f} cm aside ({why})", step)
 
     def _sway_gap(self, way: WayBack, payload: Payload) -> float:
         """The least predicted gap, less SWAY_PASS_MARGIN_M and SWAY_DRIFT_MPS x the time

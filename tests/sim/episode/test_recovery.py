@@ -367,6 +367,39 @@ def test_a_held_fruit_with_no_straight_way_back_steps_aside_first(robot, monkeyp
     gap = points_clearance(planner.held_centers(run, payload), beside) - payload.radius
     assert gap.min() >= RETREAT_CLEARANCE_M - 1e-4 and gap[-1] >= RETREAT_END_CLEARANCE_M, gap
     assert np.all(checker.valid(run[:, arm]))
+    # Where no line back passes from the step's end (trellis 22106 at sway 0.04: tomato_0_0's
+    # arm would fold into itself), the step alone is taken, its end clear of the branch.
+    lines = planner.checked_line
+
+    def from_here(q0, *args, **kwargs):
+        return lines(q0, *args, **kwargs) if np.array_equal(q0, q) else (None, "refused")
+
+    monkeypatch.setattr(planner, "checked_line", from_here)
+    way = episode._way_back(fruit, line, 0.0, 1.0, PULL_BACK_M, payload)
+    assert way is not None and way.along.endswith(
+        "cm aside (the pull line would bring the held fruit too close to the tree)"
+    ), way
+    run = path_samples(way.path, way.start, way.end, 60)
+    assert planner.way_back_clear(run[::-1], fruit, hanging, payload)
+    assert np.all(checker.valid(run[:, arm]))
+
+
+def test_the_escape_lines_hold_the_way_the_cup_points(robot):
+    """A pull line that is the approach reversed, where the approach was re-aimed at a swaying
+    fruit, runs off the cup's axis; every other way back holds the axis as the cup has it
+    (trellis 22106 at sway 0.04: tomato_0_0's escape lines were held at the pull line's
+    direction, each turned the wrist 0.7-0.9 rad at once and was refused)."""
+    episode, fruit, q, line, payload, _, back, side = _held_way_back(robot)
+    tcp, cup = _tcp(robot, q), robot.tcp_pose(q).rotation[:, 2]
+    oblique, why = episode.planner.checked_line(
+        q, tcp + back * 0.09 + side * 0.04, cup, episode.others(), fruit
+    )  # the cup backs out 24 degrees off its axis
+    assert oblique is not None, why
+    ways = list(episode._ways_back(fruit, oblique, 0.0, 1.0, PULL_BACK_M, payload))
+    assert ways[0].path is oblique and any("escape line" in w.along for w in ways), ways
+    for way in ways:
+        axes = [robot.tcp_pose(qk).rotation[:, 2] for qk in way.path]
+        assert np.degrees(np.arccos(np.clip(np.dot(axes, cup), -1, 1))).max() < 0.1, way.along
 
 
 def test_a_retreat_with_no_way_back_yet_holds_still_and_looks_again(robot, monkeypatch):
