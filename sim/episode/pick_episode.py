@@ -138,6 +138,19 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
                 out.append(dataclasses.replace(f, pos=_vec(pos)))
         return out
 
+    def _at_sway_middle(self, fruit: Fruit) -> Fruit:
+        """The fruit as its stance is planned: a fruit swaying on its stem at the middle of
+        the line its sway sweeps (`SwayDriver.envelope`), else as the scene has it. A swaying
+        fruit starts anywhere on that line, and can swing up to twice the amplitude from
+        where it started: orchard 22702 at sway 0.08, apple_1_3_0's stance was planned for
+        where it hung at the start, with the cup's pre-grasp (STANDOFF_M = 10 cm out) in the
+        line of its sway, which came 8.2 cm towards the cup from there and met it."""
+        for k, f, pos, swaying in self._loose_fruit():
+            if f.name == fruit.name and swaying:
+                mid, _ = self.sway.envelope(k, float(self.data.time), pos)
+                return dataclasses.replace(fruit, pos=_vec(mid))
+        return fruit
+
     def _loose_fruit(self) -> Iterator[tuple[int, Fruit, np.ndarray, bool]]:
         """Every fruit neither in the bin nor in the cup: its index, itself, where MuJoCo has
         it now, and whether it sways on its stem (`others`, and the retreat's `_sway_gap`)."""
@@ -177,8 +190,8 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
             plan = self.visit_plan
             planned = plan.stances.get(fruit.name) if plan else None
             stay_first = plan.same_group(self._previous, fruit.name) if plan else self.shares
-            stance = self.planner.stance(fruit, self._folded_q(), self.others(), self.rng,
-                                         planned, stay_first)  # fmt: skip
+            stance = self.planner.stance(self._at_sway_middle(fruit), self._folded_q(),
+                                         self.others(), self.rng, planned, stay_first)  # fmt: skip
         if isinstance(stance, StanceFailure):
             self.ik_failures += stance.ik_failures
             tried = f"({stance.candidates_tried} stances tried)"
@@ -338,7 +351,8 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         """The visit plan's next fruit; without one (order "nearest", the documented
         baseline), the fruit closest in the plane to the base."""
         if self.visit_plan is not None:
-            return next(f for f in self.visit_plan.fruit if f in remaining)
+            left = {f.name: f for f in remaining}  # the plan's are at their sway's middle
+            return next(left[f.name] for f in self.visit_plan.fruit if f.name in left)
         xy = self.exec.q()[:2]
         return min(remaining, key=lambda f: float(np.hypot(f.pos[0] - xy[0], f.pos[1] - xy[1])))
 
@@ -374,7 +388,9 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         nxt = self.next_fruit(rest)
         if self.visit_plan is not None and not self.visit_plan.same_group(fruit.name, nxt.name):
             return False  # the plan drives to it (its arm is quicker from a stance of its own)
-        stance = self.planner.stay_stance(nxt, self.exec.q(), self.others(), self.rng)
+        stance = self.planner.stay_stance(
+            self._at_sway_middle(nxt), self.exec.q(), self.others(), self.rng
+        )  # fmt: skip
         if not isinstance(stance, Stance):
             return False
         self._pending = (nxt.name, stance)
@@ -416,8 +432,9 @@ class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
         self._event(f"episode start: {len(remaining)} fruit to pick")
         if self.order not in UNPLANNED and remaining:
             self.visit_plan = plan_visits(
-                self.planner, remaining, self.exec.q(), self.others(), self.order, self.seed
-            )
+                self.planner, [self._at_sway_middle(f) for f in remaining], self.exec.q(),
+                self.others(), self.order, self.seed,
+            )  # fmt: skip
             p = self.visit_plan
             self._event(
                 f"visit plan ({p.method}): {len(p.stances)} of {len(remaining)} fruit share their"

@@ -84,3 +84,33 @@ def _to_segment(p, mid, half) -> float:
     p, mid, half = (np.asarray(x, dtype=float) for x in (p, mid, half))
     s = np.clip(np.dot(p - mid, half) / np.dot(half, half), -1.0, 1.0)
     return float(np.linalg.norm(p - (mid + s * half)))
+
+
+def test_a_swaying_fruit_is_planned_for_at_the_middle_of_its_sway(robot, monkeypatch):
+    """A swaying fruit starts anywhere on the line its sway sweeps, and can swing twice the
+    amplitude from where it started: its stance is planned for the middle of that line, so
+    that the cup's pre-grasp keeps STANDOFF_M less at most the amplitude from it (orchard 22702
+    at sway 0.08: apple_1_3_0's stance was planned for where it started, and it swung 8.2 cm
+    towards the cup waiting at its pre-grasp and met it)."""
+    from picksim.planner.pick.stance import StanceFailure
+
+    episode = PickEpisode(build_world(SCENE, robot), "de-astar", 0, None, sway_m=AMPLITUDE_M)
+    k = int(np.argmax(np.abs(np.sin(episode.sway.phase))))  # starts nearest an end of its line
+    fruit = SCENE.fruit[k]
+    asked = []
+
+    def stance(target, *args, **kwargs):
+        asked.append(target)
+        return StanceFailure("stop here", 0, 0)
+
+    monkeypatch.setattr(episode.planner, "stance", stance)
+    for _ in range(200):  # under way
+        episode.exec.step()
+    out = episode.pick(fruit)
+    assert out.reason.startswith("unreachable: stop here") and asked[0].name == fruit.name
+    line = next(f for f in episode.others() if f.name == fruit.name)
+    ends = np.add(line.pos, [line.sway, np.negative(line.sway)])
+    planned = np.linalg.norm(ends - asked[0].pos, axis=1).max()
+    started = np.linalg.norm(ends - fruit.pos, axis=1).max()
+    assert planned == pytest.approx(AMPLITUDE_M, abs=1e-3)  # the middle
+    assert started > 1.5 * AMPLITUDE_M  # where it started: near one end
