@@ -365,17 +365,19 @@ class PickPlanner(StanceSearch):
         hanging: list[Fruit],
         target: Fruit | None,
         payload: Payload | None = None,
+        escape: bool = False,
     ) -> tuple[np.ndarray | None, str]:
         """A straight TCP line from q's TCP to `p_end` (tool axis held at `axis`) as joint
         waypoints (K, nq), base held at q's, checked with the arm checker at the dense edge
-        resolution: (path, "") or (None, why)."""
+        resolution: (path, "") or (None, why). With `escape`, a q inside the planning margin
+        may be left along a line that never goes deeper into it than q is (`_escapes`)."""
         t0 = time.perf_counter()
         line, why = cartesian_line(self.ik, q, np.asarray(p_end, dtype=float), axis)
         if line is not None:
             arm = self.robot.arm_slice
             checker = self.arm_checker(q, hanging, target, payload=payload)
             ok = checker.edges_valid(line[:-1, arm], line[1:, arm], DEFAULT_EDGE_RESOLUTION_RAD)
-            if not np.all(ok):
+            if not np.all(ok) and not (escape and _escapes(checker, line[:, arm])):
                 line, why = None, f"line in collision at {int(np.argmin(ok)) + 1}/{len(ok)}"
         self.timer.add("line", time.perf_counter() - t0)
         return line, why
@@ -397,3 +399,20 @@ class PickPlanner(StanceSearch):
     @property
     def home(self) -> np.ndarray:
         return self.robot.home_arm_q.copy()
+
+
+def _escapes(checker, arm_path: np.ndarray) -> bool:
+    """Whether `arm_path` (K, 6), sampled at the dense edge resolution, starts inside the
+    planning margin, never goes deeper into it than it starts, and ends out of it: the way
+    out for an arm that the approach's re-aims at a swaying fruit left within
+    OBSTACLE_MARGIN_M of a leaf (orchard 20003 at sway 0.04: apple_0_3_0's cup 3.2 mm inside
+    the margin, 11.8 mm from the leaf; every escape line from there was refused at its first
+    step, and the fruit let go)."""
+    steps = np.ceil(np.abs(np.diff(arm_path, axis=0)).max(axis=1) / DEFAULT_EDGE_RESOLUTION_RAD)
+    samples = [arm_path[:1]]
+    for a, b, n in zip(arm_path[:-1], arm_path[1:], steps.astype(int)):
+        t = np.arange(1, max(n, 1) + 1)[:, None] / max(n, 1)
+        samples.append(a + t * (b - a))
+    clearance = checker.clearance(np.vstack(samples))
+    deeper = clearance < clearance[0] - 1e-4
+    return bool(clearance[0] < 0.0 and clearance[-1] >= 0.0 and not deeper.any())

@@ -349,7 +349,7 @@ class NearFruitMotions:
         for k, direction in enumerate(self._escape_directions(fruit, axis, q, payload, hanging)):
             for part in ESCAPE_LENGTHS:  # the whole way back, else as far as clears the fruit
                 end_tcp = tcp + direction * back_m * part
-                alt, _ = self.planner.checked_line(q, end_tcp, cup, hanging, fruit)
+                alt, _ = self.planner.checked_line(q, end_tcp, cup, hanging, fruit, escape=True)
                 if alt is None or not self.planner.way_back_clear(
                     alt[::-1], fruit, hanging, payload
                 ):
@@ -359,12 +359,16 @@ class NearFruitMotions:
                 break
         for step in STEP_OFF_M:  # a step off what holds the fruit in, then back
             for away in self._step_off_directions(fruit, q, payload, hanging, step):
-                first, _ = self.planner.checked_line(q, tcp + away * step, cup, hanging, fruit)
+                first, _ = self.planner.checked_line(
+                    q, tcp + away * step, cup, hanging, fruit, escape=True
+                )  # fmt: skip
                 if first is None:
                     continue
                 for part in ESCAPE_LENGTHS:
                     end_tcp = tcp + away * step - axis * back_m * part
-                    second, _ = self.planner.checked_line(first[-1], end_tcp, cup, hanging, fruit)
+                    second, _ = self.planner.checked_line(
+                        first[-1], end_tcp, cup, hanging, fruit, escape=True
+                    )  # fmt: skip
                     if second is None:
                         continue
                     path = np.vstack([first, second[1:]])

@@ -513,3 +513,32 @@ def test_a_retreat_holds_still_while_a_swaying_neighbour_is_parked_in_its_way(ro
     gap, events = _retreat_past(robot, monkeypatch, parked, pull_line_only=True)
     assert gap > 0.0, events
     assert any("a way back after holding still" in e for e in events), events
+
+
+def test_an_arm_left_inside_the_planning_margin_escapes_along_lines_that_leave_it(robot):
+    """The approach's re-aims at a swaying fruit can leave the cup within OBSTACLE_MARGIN_M of
+    a leaf (orchard 20003 at sway 0.04: apple_0_3_0's cup 3.2 mm inside it, 11.8 mm from the
+    leaf), and then every line out was refused at its first step and the fruit let go. A way
+    back (`escape`) may start inside the margin, if it never goes deeper and ends out of it;
+    a line deeper in is refused still, and without `escape` so is every line."""
+    episode, fruit, q, line, payload, _, back, side = _held_way_back(robot)
+    tcp, cup, arm = _tcp(robot, q), robot.tcp_pose(q).rotation[:, 2], robot.arm_slice
+    near, far = 0.0, 0.2  # where a leaf beside the cup puts it 3-8 mm inside the margin
+    for _ in range(30):
+        mid = 0.5 * (near + far)
+        leaf = _box_at(tcp + side * mid, 0.02, "leaf")
+        ghost = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, leaf))
+        planner = PickPlanner(robot, ghost, "de-astar", 0)
+        inside = float(planner.arm_checker(q, episode.others(), fruit).clearance(q[arm][None])[0])
+        if -0.008 < inside < -0.003:
+            break
+        near, far = (mid, far) if inside < -0.0055 else (near, mid)
+    assert -0.008 < inside < -0.003, inside
+    hanging = episode.others()
+    away, toward = tcp - side * 0.04, tcp + side * 0.005
+    assert planner.checked_line(q, away, cup, hanging, fruit)[0] is None
+    out, why = planner.checked_line(q, away, cup, hanging, fruit, escape=True)
+    assert out is not None, why
+    checker = planner.arm_checker(q, hanging, fruit)
+    assert checker.valid(out[-1:, arm])[0] and checker.clearance(out[:, arm]).min() >= inside - 1e-4
+    assert planner.checked_line(q, toward, cup, hanging, fruit, escape=True)[0] is None
