@@ -43,6 +43,13 @@ CHASE_WAIT_S = 2.0
 holds still and tries again every CHASE_POLL_S, for at most this long in all (a sway period is
 1.7-3.3 s: `sway.FREQUENCY_RANGE_HZ`)."""
 CHASE_POLL_S = 0.1
+REAIM_WINDOW_S = 3.0
+"""An approach line is re-aimed at a swaying fruit for this long at most, then run out as it
+is (the cup closes in again at its end, APPROACH_CHASES): a fruit that moves faster than the
+cup closes in (APPROACH_SPEED_MPS) had the line re-aimed at every control period, each new
+line followed over the time left, and the cup never arrived (trellis 22702 at sway 0.08,
+tomato_1_6: 100 s of simulated time and 1700 re-aims, and counting). A sway period is
+1.7-3.3 s; at sway 0.04 no approach re-aimed more than 13 times."""
 RETREAT_WAIT_S = 1.0
 """Where no way back keeps the fruit just taken clear (`_way_back`), the arm holds still and
 looks again every CHASE_POLL_S, for at most this long: the arm and the fruit in the cup are
@@ -193,14 +200,23 @@ class NearFruitMotions:
         the fruit's contact point has drifted more than TRACK_TOLERANCE_M from where the line
         ends, a checked line from the commanded pose to where it is now. Where that line does
         not pass, the line being followed is kept (it was checked; the cup closes in again
-        at its end, APPROACH_CHASES)."""
+        at its end, APPROACH_CHASES); for REAIM_WINDOW_S at most."""
         fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
         aimed = [np.asarray(aim, dtype=float)]
+        since, told = float(self.data.time), []
 
         def retarget(q_cmd: np.ndarray):
             now = contact_point(self.exec, fruit_body, axis, offset)
             drift = float(np.linalg.norm(now - aimed[0]))
             if drift <= TRACK_TOLERANCE_M:
+                return None
+            if float(self.data.time) - since > REAIM_WINDOW_S:  # the line is run out
+                if not told:
+                    told.append(drift)
+                    self._event(
+                        f"{fruit.name}: target moved {drift * 100:.1f} cm after"
+                        f" {REAIM_WINDOW_S:.0f} s of re-aiming; the line is kept"
+                    )
                 return None
             aimed[0] = now  # where a new line was tried (not tried again until it drifts)
             new, why = self.planner.checked_line(q_cmd, now, axis, self.others(), fruit)
