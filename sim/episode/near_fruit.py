@@ -203,7 +203,7 @@ class NearFruitMotions:
         at its end, APPROACH_CHASES); for REAIM_WINDOW_S at most."""
         fruit_body = self.world.model.body(f"fruit/{fruit.name}").id
         aimed = [np.asarray(aim, dtype=float)]
-        since, told = float(self.data.time), []
+        since, told = float(self.data.time), [False]  # told: the run-out said once
 
         def retarget(q_cmd: np.ndarray):
             now = contact_point(self.exec, fruit_body, axis, offset)
@@ -211,8 +211,8 @@ class NearFruitMotions:
             if drift <= TRACK_TOLERANCE_M:
                 return None
             if float(self.data.time) - since > REAIM_WINDOW_S:  # the line is run out
-                if not told:
-                    told.append(drift)
+                if not told[0]:
+                    told[0] = True
                     self._event(
                         f"{fruit.name}: target moved {drift * 100:.1f} cm after"
                         f" {REAIM_WINDOW_S:.0f} s of re-aiming; the line is kept"
@@ -373,6 +373,14 @@ class NearFruitMotions:
                 along = f"along escape line {k + 1} at {part:.2f} ({why})"
                 yield WayBack(alt, 0.0, 1.0, along, back_m * part)
                 break
+        yield from self._step_aside_ways(fruit, q, tcp, axis, cup, back_m, payload, hanging, why)
+
+    def _step_aside_ways(self, fruit: Fruit, q: np.ndarray, tcp: np.ndarray, axis: np.ndarray,
+                         cup: np.ndarray, back_m: float, payload: Payload, hanging: list,
+                         why: str) -> Iterator[WayBack]:  # fmt: skip
+        """`_ways_back`'s last resort (STEP_OFF_M): a checked step aside, then a checked line
+        back parallel to the pull line (-axis), else the step alone where it ends clear;
+        every line held at the cup's axis `cup`."""
         for step in STEP_OFF_M:  # a step off what holds the fruit in, then back
             for away in self._step_off_directions(fruit, q, payload, hanging, step):
                 first, _ = self.planner.checked_line(
