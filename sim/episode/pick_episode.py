@@ -30,9 +30,10 @@ from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
 from picksim.sim.episode.fruit_outcome import FruitOutcome
 from picksim.sim.episode.guarded_motion import GuardedMotion, backs_out
-from picksim.sim.episode.near_fruit import PULL_DISTANCE_M, NearFruitMotions
+from picksim.sim.episode.near_fruit import NearFruitMotions
 from picksim.sim.episode.stem_monitor import StemMonitor
 from picksim.sim.episode.sway import SwayDriver
+from picksim.sim.episode.way_back import PULL_DISTANCE_M, WayBackMotions
 from picksim.sim.recording.recording import EpisodeRecorder
 from picksim.sim.world import World
 
@@ -52,7 +53,7 @@ to close in again within 2.0 s") and seed 17404, sway 0.03, two-opt, apple_1_1_1
 the tracking guard) were each the episode's one miss."""
 
 
-class PickEpisode(NearFruitMotions, BinDrops, DriveStage):
+class PickEpisode(NearFruitMotions, WayBackMotions, BinDrops, DriveStage):
     def __init__(
         self,
         world: World,
