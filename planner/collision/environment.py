@@ -118,6 +118,16 @@ def points_clearance(points: np.ndarray, env: Environment) -> np.ndarray:
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     if len(env) == 0:
         return np.full(len(pts), np.inf)
+    return points_distances(pts, env).min(axis=1)
+
+
+def points_distances(points: np.ndarray, env: Environment) -> np.ndarray:
+    """(K, 3) world points -> (K, M) signed distance of each to each obstacle of `env`
+    (`points_clearance` is its row minimum): for a question asked obstacle by obstacle (the
+    held fruit that must come no closer to any one thing than it starts)."""
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    if len(env) == 0:
+        return np.zeros((len(pts), 0))
     # local[k, m] = R_m^T (p_k - c_m): the point in obstacle m's frame
     local = np.einsum("mji,kmj->kmi", env.rotations, pts[:, None, :] - env.positions[None])
     x, y, z = np.abs(local[..., 0]), np.abs(local[..., 1]), local[..., 2]
@@ -137,4 +147,4 @@ def points_clearance(points: np.ndarray, env: Environment) -> np.ndarray:
         [box, sphere, capsule, cylinder],
         np.inf,
     )
-    return dist.min(axis=1)
+    return dist

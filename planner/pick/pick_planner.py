@@ -172,6 +172,11 @@ class PickPlanner(StanceSearch):
         others = [fruit_obstacle(f) for f in hanging if target is None or f.name != target.name]
         return [*self._static_world, *(inflated(p, OBSTACLE_MARGIN_M) for p in others)]
 
+    def _bare_obstacles(self, hanging: list[Fruit], target: Fruit | None) -> list[Primitive]:
+        """`_obstacles` without the margin: the shapes MuJoCo's geoms are."""
+        others = [fruit_obstacle(f) for f in hanging if target is None or f.name != target.name]
+        return [*self.scene.primitives, *self._bins, self._floor, *others]
+
     def _cached(self, key: tuple, build):
         """Checkers are pure functions of their world; the same world asked again (the same
         fruit where they were, the same base pose) reuses the one built (10-100 ms each)."""
@@ -189,6 +194,15 @@ class PickPlanner(StanceSearch):
         key = ("env", self._world_key(hanging, target))
         return self._cached(key, lambda: environment_from_primitives(
             self._obstacles(hanging, target)))  # fmt: skip
+
+    def bare_environment(self, hanging: list[Fruit], target: Fruit | None) -> Environment:
+        """`world_environment` without the margin, for exact distances (the held fruit's,
+        `way_back_clear`): a box grown by the margin keeps square edges and corners, and the
+        distance to it, plus the margin, falls short of the true one by up to 6 mm beside an
+        edge and 11 mm beside a corner."""
+        key = ("bare env", self._world_key(hanging, target))
+        return self._cached(key, lambda: environment_from_primitives(
+            self._bare_obstacles(hanging, target)))  # fmt: skip
 
     def whole_body_checker(
         self, hanging: list[Fruit], target: Fruit | None, payload: Payload | None = None

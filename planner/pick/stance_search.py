@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from picksim.planner.collision.environment import points_clearance
+from picksim.planner.collision.environment import points_distances
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick.base_footprint import WholeBodyChecker
 from picksim.planner.pick.batch_ik import solve_axis
@@ -133,23 +133,23 @@ class StanceSearch:
                        payload=None) -> bool:  # fmt: skip
         """Whether the approach `line` (K, nq: pre-grasp to contact), run back with the fruit
         in the cup (the pull, then the retreat), keeps the fruit RETREAT_CLEARANCE_M from
-        everything, or, for a fruit that hangs closer than that (an orange 1 mm over its shelf
-        board), never brings it closer than it hangs; and ends (at the pre-grasp distance)
-        RETREAT_END_CLEARANCE_M clear: the held fruit sags in the cup by a few mm, and one
-        drawn back level over its board drags on it. Checked at the line's samples and their
-        midpoints, the fruit where `payload` (a `Payload`; default `held_payload`, where the
-        cup will take it) puts it, against the world without margins."""
-        from picksim.planner.pick.pick_planner import OBSTACLE_MARGIN_M  # builds on this
-
+        everything, or, from each thing it hangs closer to than that (an orange 1 mm over its
+        shelf board), never brings it closer than it hangs (thing by thing: orchard 24101 at
+        sway 0.03, UR10, apple_1_2_1 hung 28 mm inside a swaying neighbour's envelope, and a
+        way back that took it 7 mm into a leaf passed on that); and ends (at the pre-grasp
+        distance) RETREAT_END_CLEARANCE_M clear: the held fruit sags in the cup by a few mm,
+        and one drawn back level over its board drags on it. Checked at the line's samples
+        and their midpoints, the fruit where `payload` (a `Payload`; default `held_payload`,
+        where the cup will take it) puts it, against the world without margins (exact
+        distances, `bare_environment`)."""
         line = np.asarray(line, dtype=float)
         qs = np.vstack([line, 0.5 * (line[:-1] + line[1:])]) if len(line) > 1 else line
         held = self.held_payload(fruit) if payload is None else payload
         points = self.held_centers(qs, held)
-        world = self.world_environment(hanging, fruit)  # grown by OBSTACLE_MARGIN_M
-        gap = points_clearance(points, world) + OBSTACLE_MARGIN_M - held.radius
-        hangs = float(gap[len(line) - 1])  # the contact: where the fruit is on its stem
-        lifted = float(gap[0]) >= RETREAT_END_CLEARANCE_M  # at the pre-grasp distance
-        return lifted and bool(np.all(gap >= min(hangs, RETREAT_CLEARANCE_M) - 1e-4))
+        gap = points_distances(points, self.bare_environment(hanging, fruit)) - held.radius
+        hangs = gap[len(line) - 1]  # the contact: where the fruit is on its stem
+        lifted = bool(np.all(gap[0] >= RETREAT_END_CLEARANCE_M))  # at the pre-grasp distance
+        return lifted and bool(np.all(gap >= np.minimum(hangs, RETREAT_CLEARANCE_M) - 1e-4))
 
     def held_centers(self, qs: np.ndarray, payload) -> np.ndarray:
         """(K, 3) world centres of the fruit held as `payload` (a `Payload`) at the robot

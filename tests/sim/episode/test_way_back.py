@@ -4,11 +4,18 @@ would bring it too close to the tree, and timed against the swaying neighbours."
 
 import dataclasses
 
+import coal
 import mujoco
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
-from picksim.planner.collision.environment import environment_from_primitives, points_clearance
+from picksim.planner.collision.coal_reference import coal_shape
+from picksim.planner.collision.environment import (
+    environment_from_primitives,
+    points_clearance,
+    quat_to_matrix,
+)
 from picksim.planner.pick.pick_planner import Payload, PickPlanner
 from picksim.planner.pick.stance_search import RETREAT_CLEARANCE_M, RETREAT_END_CLEARANCE_M
 from picksim.robots.robot import load_robot
@@ -61,6 +68,64 @@ def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_li
     assert planner.way_back_clear(run[::-1], fruit, episode.others(), payload)
     gap = points_clearance(planner.held_centers(run, payload), environment_from_primitives([box]))
     assert np.all(gap - fruit.radius > 0.0)  # never touches the box
+
+
+def test_a_held_fruit_that_starts_inside_one_thing_may_not_go_into_another(robot):
+    """A held fruit may start its way back closer to something than RETREAT_CLEARANCE_M (a
+    swaying neighbour's envelope, a board it rested on) and then must never come closer to
+    that thing; how deep it starts in one thing licenses nothing about the others: orchard
+    24101 at sway 0.03 (UR10), apple_1_2_1 hung 28 mm inside its neighbour's envelope, a way
+    back that took it 7 mm into a leaf passed, and it touched the leaf in MuJoCo."""
+    episode, fruit, q, line, payload, (start, end), back, side = held_way_back(robot)
+    half = 0.02
+    behind = box_at(start - back * (fruit.radius + half - 0.01), half, "neighbour")  # 10 mm in
+    middle = 0.5 * (start + end)  # a leaf the middle of the way back runs 3 mm into
+    at = middle + side * (fruit.radius + 0.005 - 0.003)
+    leaf = Primitive("leaf", "sphere", (0.005,), tuple(float(x) for x in at), kind="leaf")
+
+    def clear(*boxes):
+        scene = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, *boxes))
+        planner = PickPlanner(robot, scene, "de-astar", 0)
+        return planner.way_back_clear(line[::-1], fruit, episode.others(), payload)
+
+    assert clear(behind)  # it leaves what it starts inside
+    assert not clear(leaf)
+    assert not clear(behind, leaf)
+
+
+def test_the_held_fruit_is_judged_at_its_true_distance_beside_an_edge(robot):
+    """The way back is judged at the held fruit's exact distances (coal's): against the
+    planning world, whose boxes are grown by its margin with square edges, a fruit beside an
+    edge was put up to 6 mm closer than it is, and a way back 5 mm clear of a leaf's edge
+    was refused (orchard 10700 at sway 0.04, apple_0_2_0: its way back was let through only
+    because it hung 4 mm inside a leaf in that measure, 3.8 mm clear of it in MuJoCo)."""
+    episode, fruit, q, line, payload, (start, end), back, side = held_way_back(robot)
+    up = np.cross(back, side)
+    middle, h = 0.5 * (start + end), 0.01
+    rotation = np.column_stack([side, up, back])
+    quat = tuple(float(x) for x in Rotation.from_matrix(rotation).as_quat(scalar_first=True))
+    centers = episode.planner.held_centers(path_samples(line, 0.0, 1.0, 200), payload)
+
+    def clear_of_an_edge(gap):  # a leaf's edge along the way back, `gap` from the fruit
+        near_edge = middle + (side + up) / np.sqrt(2) * (fruit.radius + gap)
+        at = tuple(float(x) for x in near_edge + h * (side + up))
+        leaf = Primitive("leaf", "box", (h, h, h), at, quat, kind="leaf")
+        true = min(_coal_gap(c, fruit.radius, leaf) for c in centers)
+        assert true == pytest.approx(gap, abs=5e-4)  # coal: the edge is where it is meant
+        scene = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, leaf))
+        planner = PickPlanner(robot, scene, "de-astar", 0)
+        return planner.way_back_clear(line[::-1], fruit, episode.others(), payload)
+
+    assert clear_of_an_edge(0.005)
+    assert not clear_of_an_edge(0.001)  # under RETREAT_CLEARANCE_M
+
+
+def _coal_gap(center: np.ndarray, radius: float, primitive: Primitive) -> float:
+    ball = coal.Sphere(radius)
+    here = coal.Transform3s(np.eye(3), np.asarray(center, float))
+    there = coal.Transform3s(quat_to_matrix(primitive.quat), np.asarray(primitive.pos, float))
+    return coal.distance(ball, here, coal_shape(primitive), there, coal.DistanceRequest(),
+                         coal.DistanceResult())  # fmt: skip
 
 
 def test_a_pull_line_whose_end_is_not_clear_is_run_as_far_as_clears_the_fruit(robot):
