@@ -8,14 +8,13 @@ pick a failure, and a fruit counts as picked only when its body ends inside the 
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from picksim.planner.pick.order_names import DEFAULT_ORDER, EPISODE_ORDERS, NEAREST_EACH, UNPLANNED
-from picksim.planner.pick.pick_planner import RETRY_EFFORT, Payload, PickPlanner, SwayingFruit
+from picksim.planner.pick.pick_planner import RETRY_EFFORT, PickPlanner
 from picksim.planner.pick.stance import Stance, StanceFailure
 from picksim.planner.pick.visit_plan import VisitPlan, plan_visits
 from picksim.scenes.model import Fruit
@@ -29,6 +28,7 @@ from picksim.sim.episode.drive_stage import DriveStage
 from picksim.sim.episode.equality import activate_weld_here
 from picksim.sim.episode.executor import Executor
 from picksim.sim.episode.fruit_outcome import FruitOutcome
+from picksim.sim.episode.fruit_view import FruitView
 from picksim.sim.episode.guarded_motion import GuardedMotion, backs_out
 from picksim.sim.episode.near_fruit import NearFruitMotions
 from picksim.sim.episode.stem_monitor import StemMonitor
@@ -53,7 +53,7 @@ to close in again within 2.0 s") and seed 17404, sway 0.03, two-opt, apple_1_1_1
 the tracking guard) were each the episode's one miss."""
 
 
-class PickEpisode(NearFruitMotions, WayBackMotions, BinDrops, DriveStage):
+class PickEpisode(FruitView, NearFruitMotions, WayBackMotions, BinDrops, DriveStage):
     def __init__(
         self,
         world: World,
@@ -126,41 +126,6 @@ class PickEpisode(NearFruitMotions, WayBackMotions, BinDrops, DriveStage):
         return self.motion.tracking_error_max
 
     # -- helpers -------------------------------------------------------------------------
-    def others(self) -> list[Fruit]:
-        """Every fruit that is an obstacle now, where MuJoCo has it now (hanging, or fallen
-        after a failed pick); not the fruit in the bin or in the cup. A fruit swaying on its
-        stem is the line its sway sweeps (`SwayingFruit`), not where it is this instant."""
-        out: list[Fruit] = []
-        for k, f, pos, swaying in self._loose_fruit():
-            if swaying:
-                mid, half = self.sway.envelope(k, float(self.data.time), pos)
-                out.append(SwayingFruit(**{**vars(f), "pos": _vec(mid), "sway": _vec(half)}))
-            else:
-                out.append(dataclasses.replace(f, pos=_vec(pos)))
-        return out
-
-    def _at_sway_middle(self, fruit: Fruit) -> Fruit:
-        """The fruit as its stance is planned: a fruit swaying on its stem at the middle of
-        the line its sway sweeps (`SwayDriver.envelope`), else as the scene has it. A swaying
-        fruit starts anywhere on that line, and can swing up to twice the amplitude from
-        where it started: orchard 22702 at sway 0.08, apple_1_3_0's stance was planned for
-        where it hung at the start, with the cup's pre-grasp (STANDOFF_M = 10 cm out) in the
-        line of its sway, which came 8.2 cm towards the cup from there and met it."""
-        for k, f, pos, swaying in self._loose_fruit():
-            if f.name == fruit.name and swaying:
-                mid, _ = self.sway.envelope(k, float(self.data.time), pos)
-                return dataclasses.replace(fruit, pos=_vec(mid))
-        return fruit
-
-    def _loose_fruit(self) -> Iterator[tuple[int, Fruit, np.ndarray, bool]]:
-        """Every fruit neither in the bin nor in the cup: its index, itself, where MuJoCo has
-        it now, and whether it sways on its stem (`others`, and the retreat's `_sway_gap`)."""
-        for k, f in enumerate(self.world.scene.fruit):
-            if f.name in self.in_bin or f.name == self.held:
-                continue
-            pos = self.data.xpos[self.world.model.body(f"fruit/{f.name}").id]
-            yield k, f, pos, bool(self.sway.active and self.data.eq_active[self.sway.eq_ids[k]])
-
     def _event(self, text: str, level: str = "INFO") -> None:
         if self.recorder is not None:
             self.recorder.event(float(self.data.time), text, level)
@@ -169,12 +134,6 @@ class PickEpisode(NearFruitMotions, WayBackMotions, BinDrops, DriveStage):
         arm = self.exec.q()[self.robot.arm_slice]
         arm = self.robot.arm_turned_toward(arm)  # home's placement at any equivalent
         return bool(np.max(np.abs(arm - self.planner.home)) < 1e-2)
-
-    def _payload(self, fruit: Fruit) -> Payload:
-        """The fruit in the cup as the suction weld holds it (centre in the tool frame)."""
-        eq = self.world.model.equality(f"suction/{fruit.name}").id
-        center = self.world.model.eq_data[eq, 3:6]
-        return Payload(tuple(float(x) for x in center), fruit.radius)
 
     # -- one pick ------------------------------------------------------------------------
     def pick(self, fruit: Fruit) -> FruitOutcome:
@@ -466,7 +425,3 @@ class PickEpisode(NearFruitMotions, WayBackMotions, BinDrops, DriveStage):
         self._still_in_bin()
         self._event("episode end")
         return self.outcomes
-
-
-def _vec(x: np.ndarray) -> tuple[float, float, float]:
-    return (float(x[0]), float(x[1]), float(x[2]))
