@@ -116,6 +116,25 @@ class Robot:
         inside = (moved >= lo + TURN_LIMIT_MARGIN_RAD) & (moved <= hi - TURN_LIMIT_MARGIN_RAD)
         return np.where(self.turnable & inside & (gain > min_gain), moved, arm_q)
 
+    def arm_turns(self, arm_q: np.ndarray) -> np.ndarray:
+        """(G, 6): `arm_q` with one turnable joint a whole turn round (+-2 pi), each inside
+        its limits by TURN_LIMIT_MARGIN_RAD: the same placement, reached from the other side
+        of that joint's range. The UR's tool meets its forearm partway round wrist 2, which
+        cuts that joint's range in two: trellis 24300 at sway 0.03 (UR3), tomato_0_7's
+        pre-grasp had wrist 2 at -4.25 rad (nearest home's -1.57) with no arm path from home
+        (de-astar and RRT-Connect, 100000 each, with no obstacles at all), and one in 0.0 s
+        to the same placement at 2.03."""
+        arm_q = np.asarray(arm_q, dtype=float)
+        lo, hi = self.limits.lower[self.arm_slice], self.limits.upper[self.arm_slice]
+        out = []
+        for j in np.flatnonzero(self.turnable):
+            for turn in (2 * np.pi, -2 * np.pi):
+                moved = arm_q.copy()
+                moved[j] += turn
+                if lo[j] + TURN_LIMIT_MARGIN_RAD <= moved[j] <= hi[j] - TURN_LIMIT_MARGIN_RAD:
+                    out.append(moved)
+        return np.array(out).reshape(-1, len(arm_q))
+
     def tcp_pose(self, q: np.ndarray, data: pin.Data | None = None) -> pin.SE3:
         """World pose of the TCP (suction cup face; z axis = approach direction)."""
         data = data or self.model.createData()

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from picksim.planner.arm.problem import PlanProblem, PlanResult
-from picksim.planner.budget import Budget
+from picksim.planner.budget import Budget, Status
 from picksim.planner.collision.bounded_cache import BoundedCache
 from picksim.planner.collision.environment import Environment, environment_from_primitives
 from picksim.planner.collision.sphere_checker import SphereChecker
@@ -353,14 +353,28 @@ class PickPlanner(StanceSearch):
         effort: int = 1,
     ) -> PlanResult:
         """A collision-free arm path (K, 6) from q's arm to `arm_goal`, base held at q's base
-        (carrying `payload`, if given), on `effort` x ARM_PLAN_EXPANSIONS of work."""
+        (carrying `payload`, if given), on `effort` x ARM_PLAN_EXPANSIONS of work; where there
+        is none, to the same placement with a joint a turn round (`Robot.arm_turns`), on as
+        much again (the path then ends there)."""
+        checker = self.arm_checker(q, hanging, target, payload=payload)
+        goal = np.asarray(arm_goal, dtype=float)
+        out = self._arm_query(checker, q[self.robot.arm_slice], goal, effort)
+        if out.status in (Status.NO_PATH, Status.BUDGET_EXHAUSTED):
+            turns = self.robot.arm_turns(goal.reshape(-1, len(self.home))[0])
+            if len(turns):
+                retry = self._arm_query(checker, q[self.robot.arm_slice], turns, effort)
+                if retry.solved:
+                    out = retry
+        return out
+
+    def _arm_query(self, checker, start: np.ndarray, goals: np.ndarray, effort: int):
+        """One arm planner query on `effort` x ARM_PLAN_EXPANSIONS, seeded by its count."""
         t0 = time.perf_counter()
         self._queries += 1
-        checker = self.arm_checker(q, hanging, target, payload=payload)
         problem = PlanProblem(
             checker=checker,
-            start=q[self.robot.arm_slice],
-            goals=np.asarray(arm_goal, dtype=float),
+            start=start,
+            goals=goals,
             budget=Budget(effort * ARM_PLAN_EXPANSIONS, ARM_PLAN_SAFETY_S),
             seed=self.seed * 1000 + self._queries,
         )

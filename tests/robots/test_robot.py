@@ -104,3 +104,42 @@ def test_an_arm_turned_toward_a_reference_keeps_every_placement(arm_name):
     # the servo overshoots past the limit, so they stay where they are
     far = robot.arm_turned_toward(robot.home_arm_q, np.array([5.0, -2.2, 2.3, -1.67, -1.57, 5.0]))
     assert np.array_equal(far, robot.home_arm_q)
+
+
+@pytest.mark.parametrize("arm_name", ["ur3", "ur5", "ur10"])
+def test_arm_turns_are_every_placement_a_joint_a_turn_round(arm_name):
+    """`arm_turns`: each row is q with one turnable joint +-2 pi (every frame where it was,
+    Pinocchio's forward kinematics), TURN_LIMIT_MARGIN_RAD inside the limits; every such
+    equivalent is there, and none other."""
+    import pinocchio as pin
+
+    from picksim.robots.robot import TURN_LIMIT_MARGIN_RAD, load_robot
+
+    robot = load_robot(arm_name)
+    arm = robot.arm_slice
+    lo, hi = robot.limits.lower[arm], robot.limits.upper[arm]
+    rng = np.random.default_rng(11)
+    data_a, data_b = robot.model.createData(), robot.model.createData()
+    for _ in range(50):
+        q = robot.configuration(*rng.uniform(-1, 1, 3), rng.uniform(lo, hi))
+        turns = robot.arm_turns(q[arm])
+        margin = TURN_LIMIT_MARGIN_RAD
+        expected = {
+            (j, s)
+            for j in np.flatnonzero(robot.turnable)
+            for s in (1, -1)
+            if lo[j] + margin <= q[arm][j] + s * 2 * np.pi <= hi[j] - margin
+        }
+        seen = set()
+        pin.framesForwardKinematics(robot.model, data_a, q)
+        for row in turns:
+            steps = (row - q[arm]) / (2 * np.pi)
+            (j,) = np.flatnonzero(np.abs(steps) > 0.5)
+            assert np.isclose(abs(steps[j]), 1.0) and robot.turnable[j]
+            seen.add((int(j), int(np.sign(steps[j]))))
+            turned = q.copy()
+            turned[arm] = row
+            pin.framesForwardKinematics(robot.model, data_b, turned)
+            for a, b in zip(data_a.oMf, data_b.oMf):
+                assert np.allclose(a.homogeneous, b.homogeneous, atol=1e-9)
+        assert seen == expected and len(turns) == len(expected)

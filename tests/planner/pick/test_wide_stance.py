@@ -10,7 +10,7 @@ import pytest
 
 from picksim.planner.collision.validity import DEFAULT_EDGE_RESOLUTION_RAD
 from picksim.planner.pick import stance_search
-from picksim.planner.pick.pick_planner import PickPlanner
+from picksim.planner.pick.pick_planner import RETRY_EFFORT, PickPlanner
 from picksim.planner.pick.stance import Stance, StanceFailure
 from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
@@ -97,7 +97,8 @@ def test_the_wide_search_goes_on_past_a_stance_the_arm_cannot_reach_from_home():
     stance the wide search found had a pre-grasp that neither de-astar (100000 expansions) nor
     RRT-Connect (200000) joined to home, on any of its 3 other arm branches; the fruit,
     reachable, was given up. The search now goes on past such a stance (WIDE_STANCES_JUDGED),
-    and the stance it returns has a path from home."""
+    and the stance it returns has a path from home on the budget it judges them on (now one
+    whose path ends with wrist 2 a turn round from where IK met it: `Robot.arm_turns`)."""
     robot, planner, hanging, found = _stance_from_start("shelf", 19000, "orange_0_0_0")
     assert isinstance(found, Stance), found
-    assert planner.pregrasp_path(found.q_pregrasp, hanging).solved
+    assert planner.pregrasp_path(found.q_pregrasp, hanging, RETRY_EFFORT).solved
