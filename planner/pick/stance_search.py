@@ -73,6 +73,12 @@ approach line, run back with the fruit held, brings the fruit closer is refused 
 9301 and 9305: three oranges were pulled back into the board below them)."""
 RETREAT_END_CLEARANCE_M = 0.01
 """...and where the way back ends, the held fruit is this far from everything."""
+RETREAT_GRAZE_M = 0.001
+"""A held fruit that starts its way back less than RETREAT_CLEARANCE_M from something may come
+this much closer to it on the way, never touching it (shelf 24400 at sway 0.06, orange_1_1_1
+rested 0.8 mm over its board, and the one way back that passed the arm's checks, its pull
+line, dipped to 0.02 mm over the board's front edge; the arm in the margin of the board above,
+every escape line was refused at its first step; in MuJoCo that line was run clear)."""
 
 
 class StanceTests(NamedTuple):
@@ -134,7 +140,8 @@ class StanceSearch:
         """Whether the approach `line` (K, nq: pre-grasp to contact), run back with the fruit
         in the cup (the pull, then the retreat), keeps the fruit RETREAT_CLEARANCE_M from
         everything, or, from each thing it hangs closer to than that (an orange 1 mm over its
-        shelf board), never brings it closer than it hangs (thing by thing: orchard 24101 at
+        shelf board), never brings it more than RETREAT_GRAZE_M closer than it hangs, nor into
+        it, nor deeper into what it starts inside (thing by thing: orchard 24101 at
         sway 0.03, UR10, apple_1_2_1 hung 28 mm inside a swaying neighbour's envelope, and a
         way back that took it 7 mm into a leaf passed on that); and ends (at the pre-grasp
         distance) RETREAT_END_CLEARANCE_M clear: the held fruit sags in the cup by a few mm,
@@ -149,7 +156,10 @@ class StanceSearch:
         gap = points_distances(points, self.bare_environment(hanging, fruit)) - held.radius
         hangs = gap[len(line) - 1]  # the contact: where the fruit is on its stem
         lifted = bool(np.all(gap[0] >= RETREAT_END_CLEARANCE_M))  # at the pre-grasp distance
-        return lifted and bool(np.all(gap >= np.minimum(hangs, RETREAT_CLEARANCE_M) - 1e-4))
+        graze = np.maximum(hangs - RETREAT_GRAZE_M, 0.0)  # near it: a little closer, not in
+        floor = np.where(hangs >= RETREAT_CLEARANCE_M, RETREAT_CLEARANCE_M,
+                         np.where(hangs >= 0.0, graze, hangs))  # fmt: skip
+        return lifted and bool(np.all(gap >= floor - 1e-4))
 
     def held_centers(self, qs: np.ndarray, payload) -> np.ndarray:
         """(K, 3) world centres of the fruit held as `payload` (a `Payload`) at the robot

@@ -128,6 +128,28 @@ def _coal_gap(center: np.ndarray, radius: float, primitive: Primitive) -> float:
                          coal.DistanceResult())  # fmt: skip
 
 
+def test_a_held_fruit_near_something_may_graze_past_it_but_never_into_it(robot):
+    """A held fruit that starts its way back within RETREAT_CLEARANCE_M of something may come
+    up to RETREAT_GRAZE_M closer to it, never touching it (shelf 24400 at sway 0.06:
+    orange_1_1_1 rested 0.8 mm over its board, its one way back dipped to 0.02 mm over the
+    board's front edge, and the fruit was let go for it)."""
+    episode, fruit, q, line, payload, (start, end), back, side = held_way_back(robot)
+    rho = 0.005  # a small leaf beside the way: `hang` from the fruit at the start, `least` on
+
+    def clear(hang, least):
+        across = fruit.radius + rho + least
+        along = np.sqrt((fruit.radius + rho + hang) ** 2 - across**2)
+        at = tuple(float(x) for x in start + back * along + side * across)
+        leaf = Primitive("leaf", "sphere", (rho,), at, kind="leaf")
+        scene = dataclasses.replace(SCENE, primitives=(*SCENE.primitives, leaf))
+        planner = PickPlanner(robot, scene, "de-astar", 0)
+        return planner.way_back_clear(line[::-1], fruit, episode.others(), payload)
+
+    assert clear(0.0012, 0.0005)  # 0.7 mm closer, still clear
+    assert not clear(0.0015, 0.0001)  # 1.4 mm closer
+    assert not clear(0.0008, -0.0002)  # into it
+
+
 def test_a_pull_line_whose_end_is_not_clear_is_run_as_far_as_clears_the_fruit(robot):
     """A pull line that keeps the held fruit clear all the way but ends too close to a
     leaf (under RETREAT_END_CLEARANCE_M) is run part of the way, to where the fruit is clear:
