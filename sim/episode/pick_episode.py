@@ -319,8 +319,10 @@ class PickEpisode(FruitView, NearFruitMotions, WayBackMotions, BinDrops, DriveSt
     def _to_pregrasp(self, stance: Stance, out: FruitOutcome) -> str:
         """The arm to the stance's pre-grasp; from the last drop, if the arm is still there
         (a shared stance), else from home. A drop with no path there goes home first (the
-        stance's tests guarantee a path from home). The pre-grasp is taken at its 2 pi
-        equivalents nearest where the arm is (`GuardedMotion.turned`)."""
+        stance's tests guarantee a path from home: a wide stance's on RETRY_EFFORT, and a
+        path from home is asked for on that budget too, as the test had it; shelf 19000's
+        orange_0_0_0 has one only there). The pre-grasp is taken at its 2 pi equivalents
+        nearest where the arm is (`GuardedMotion.turned`)."""
         goal = stance.q_pregrasp[self.robot.arm_slice]
         reason = self.motion.move_arm(self.motion.turned(goal), out, None, "pregrasp")
         if reason and "planning failed" in reason and not self._at_home():
@@ -329,6 +331,10 @@ class PickEpisode(FruitView, NearFruitMotions, WayBackMotions, BinDrops, DriveSt
             if not reason:
                 self.motion.arm_history.clear()
                 reason = self.motion.move_arm(self.motion.turned(goal), out, None, "pregrasp")
+        if reason and "planning failed" in reason and self._at_home():
+            self._event(f"{reason}; planning again on {RETRY_EFFORT} x the budget", "WARN")
+            reason = self.motion.move_arm(self.motion.turned(goal), out, None, "pregrasp",
+                                          effort=RETRY_EFFORT)  # fmt: skip
         return reason
 
     def _folded_q(self) -> np.ndarray:
