@@ -12,10 +12,8 @@ import dataclasses
 
 import mujoco
 import numpy as np
-import pytest
 
 from picksim.planner.pick.pick_planner import Payload, PickPlanner
-from picksim.robots.robot import load_robot
 from picksim.sim.episode.approach import (
     RETARGET_RAD_PER_S,
     SETTLE_S,
@@ -30,11 +28,6 @@ from tests.sim.episode.held_fruit import (
     box_at,
     tcp_of,
 )
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
 
 
 def _reach_goal(episode) -> np.ndarray:

@@ -6,10 +6,8 @@ The miss is forced (`contact_miss` patched) on a sway too small to move the frui
 is tested is the episode's handling of a miss, not a sway phase that happens to give one."""
 
 import numpy as np
-import pytest
 
 import picksim.sim.episode.near_fruit as near_fruit
-from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
 from picksim.sim.episode.near_fruit import APPROACH_CHASES
 from picksim.sim.episode.pick_episode import PickEpisode
@@ -17,11 +15,6 @@ from picksim.sim.world import build_world
 
 SCENE = generate("orchard", 0, rows=1, trees_per_row=2)
 MISSED_M = 0.03
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
 
 
 def _pick(robot, monkeypatch, misses: int):

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from picksim.planner.pick.pick_planner import OBSTACLE_MARGIN_M, SwayingFruit, fruit_obstacle
-from picksim.robots.robot import load_robot
 from picksim.scenes.generators import generate
 from picksim.scenes.geometry import signed_distance
 from picksim.scenes.model import Fruit
@@ -18,11 +17,6 @@ from picksim.sim.world import build_world
 
 SCENE = generate("orchard", 0, rows=1, trees_per_row=2)
 AMPLITUDE_M = 0.04
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
 
 
 def test_the_capsule_of_a_swaying_fruit_holds_every_sphere_on_its_line():

@@ -18,7 +18,6 @@ from picksim.planner.collision.environment import (
 )
 from picksim.planner.pick.pick_planner import Payload, PickPlanner
 from picksim.planner.pick.stance_search import RETREAT_CLEARANCE_M, RETREAT_END_CLEARANCE_M
-from picksim.robots.robot import load_robot
 from picksim.scenes.model import Primitive
 from picksim.sim.episode.approach import (
     path_samples,
@@ -32,11 +31,6 @@ from tests.sim.episode.held_fruit import (
     reached_with_a_pull_line,
     tcp_of,
 )
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
 
 
 def test_a_retreat_that_would_drag_the_held_fruit_into_the_tree_takes_another_line(robot):
